@@ -1,0 +1,466 @@
+"""LavaFlow: the Landlab face of the SPH lava solver.
+
+Nothing numerical lives here: the component checks its arguments, turns the
+grid into a :class:`~landlab_lava.grids.terrain.Terrain`, hands the work to
+the solver in :mod:`landlab_lava.sph` and writes the results to node fields.
+"""
+import math
+import numbers
+
+import numpy as np
+import xarray as xr
+from landlab import Component, RasterModelGrid
+from landlab.grid.nodestatus import NodeStatus
+
+from ..grids.raster_fields import particles_to_nodes
+from ..grids.terrain import EXIT, FLOW, WALL, Terrain
+from ..rheology import VFT, as_rheology
+from ..sph.scheme import WCSPHSolver
+from ..sph.sources import Vent
+
+METHODS = ("wcsph",)
+
+#: The automatic sound speed is this many times ``sqrt(2 g H)``, which keeps
+#: the hydrostatic compression ``g H / c^2`` of a layer ``H`` thick at 0.5 %.
+MACH_FACTOR = 10.0
+#: Lava thickness (in particle spacings) the automatic sound speed allows
+#: for, when no thicker lava is added by hand.
+DEFAULT_THICKNESS_IN_SPACINGS = 5.0
+
+_FIELD_UNITS = {}
+
+
+def _positive(name, value, unit, allow_zero=False):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a number {'>=' if allow_zero else '>'} 0 {unit}, "
+                         f"got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0 "
+                         f"{unit}, got {value!r}")
+    return value
+
+
+class LavaFlow(Component):
+    """Simulate lava flowing over a DEM with smoothed particle hydrodynamics.
+
+    The lava is a set of particles, each a cube of side ``particle_spacing``
+    at rest density, moved by the weakly compressible SPH of Stora et al.
+    (1999): the state equation ``P = k (rho - rho0)``, a symmetric pressure
+    force, density by the continuity equation, and a viscosity that is
+    either the seed's relaxation toward the neighbours' mean velocity
+    (:class:`~landlab_lava.rheology.Stora1999`) or a laminar viscosity in
+    Pa s (Morris et al. 1997) from any other rheology. Neighbours are found
+    with the 2.5D column grid of the seed. The ground is the bilinear
+    surface through ``topographic__elevation``; closed nodes are vertical
+    walls; lava whose nearest node is an open boundary node leaves the
+    domain and its volume is counted in ``stats["lost_volume"]``.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        A grid with ``topographic__elevation`` at nodes (finite at core nodes).
+    vents : sequence of Vent, optional
+        Sources of lava, each on an open core node.
+    particle_spacing : float, optional
+        The resolution (m): particle volume is ``particle_spacing**3``.
+        Default: the grid's node spacing.
+    density : float, optional
+        Lava density at rest (kg/m3), default 2500.
+    rheology : Rheology, optional
+        Default ``VFT.basalt()``. With ``thermal=False`` the viscosity is
+        that of each particle's (fixed) temperature.
+    thermal : bool, optional
+        Only ``False`` (isothermal) is available yet.
+    method : {"wcsph"}, optional
+        The seed's explicit weakly compressible scheme.
+    sound_speed : float, optional
+        Numerical speed of sound (m/s); stiffness ``k = sound_speed**2``.
+        Default ``10 sqrt(2 g H)``, ``H`` the thickest lava added with
+        :meth:`add_lava` before the first step, and at least five particle
+        spacings, so that density stays within about 0.5 % of rest.
+    slip_length : float, optional
+        Navier slip length of the ground and walls (m); 0 (default) is a
+        no-slip base, larger values let lava slide (a friction base).
+    update_topography : bool, optional
+        Add solidified lava to ``topographic__elevation``.
+    arrival_thickness : float, optional
+        Thickness (m) that marks lava arrival in ``lava__arrival_time``.
+        Default: half the thickness one particle gives a node.
+    gravity : float, optional
+        m/s2, default 9.81.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_lava import LavaFlow
+    >>> from landlab_lava.rheology import Newtonian
+    >>> grid = RasterModelGrid((8, 8), xy_spacing=1.0)
+    >>> z = grid.add_zeros("topographic__elevation", at="node")
+    >>> lava = LavaFlow(grid, particle_spacing=0.5, rheology=Newtonian(1e4))
+    >>> lava.add_lava(x=3.5, y=3.5, radius=1.0, height=1.0, temperature=1100.0)
+    >>> lava.stats["n_particles"]
+    24
+    >>> lava.run_one_step(0.05)
+    >>> lava.time
+    0.05
+    >>> volume = (grid.at_node["lava__thickness"] * grid.dx * grid.dy).sum()
+    >>> bool(np.isclose(volume, 24 * 0.5**3))
+    True
+
+    References
+    ----------
+    Stora, D., Agliati, P.-O., Cani, M.-P., Neyret, F., & Gascuel, J.-D.
+    (1999). Animating lava flows. Graphics Interface '99, 203-210.
+
+    Morris, J. P., Fox, P. J., & Zhu, Y. (1997). Modeling low Reynolds number
+    incompressible flows using SPH. J. Comput. Phys. 136, 214-226.
+
+    Monaghan, J. J. (1992). Smoothed particle hydrodynamics. Annu. Rev.
+    Astron. Astrophys. 30, 543-574.
+    """
+
+    _name = "LavaFlow"
+
+    _unit_agnostic = False
+
+    _cite_as = """@inproceedings{stora1999animating,
+  title={Animating lava flows},
+  author={Stora, Dan and Agliati, Pierre-Olivier and Cani, Marie-Paule and
+          Neyret, Fabrice and Gascuel, Jean-Dominique},
+  booktitle={Graphics Interface '99},
+  pages={203--210},
+  year={1999}
+}"""
+
+    _info = {
+        "topographic__elevation": {
+            "dtype": float,
+            "intent": "inout",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Land surface topographic elevation",
+        },
+        "lava__thickness": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Thickness of lava above the ground, liquid and solid",
+        },
+        "lava_surface__temperature": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "degC",
+            "mapping": "node",
+            "doc": "Temperature of the top surface of the lava (NaN where there is none)",
+        },
+        "lava__mean_temperature": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "degC",
+            "mapping": "node",
+            "doc": "Thickness-averaged lava temperature (NaN where there is none)",
+        },
+        "lava__max_thickness": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Largest lava thickness seen so far",
+        },
+        "lava__arrival_time": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "s",
+            "mapping": "node",
+            "doc": "First time the lava thickness passed the arrival threshold (NaN where never)",
+        },
+        "lava_deposit__thickness": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Thickness of solidified lava",
+        },
+    }
+
+    def __init__(self, grid, vents=(), particle_spacing=None, density=2500.0,
+                 rheology=None, thermal=False, method="wcsph", sound_speed=None,
+                 slip_length=0.0, update_topography=False,
+                 arrival_thickness=None, gravity=9.81):
+        if not isinstance(grid, RasterModelGrid):
+            raise ValueError(f"grid must be a landlab RasterModelGrid, got {type(grid).__name__}")
+        if "topographic__elevation" not in grid.at_node:
+            raise ValueError("grid must have the field 'topographic__elevation' at nodes")
+        elevation = np.asarray(grid.at_node["topographic__elevation"], dtype=float)
+        core = grid.status_at_node == NodeStatus.CORE
+        if not np.all(np.isfinite(elevation[core])):
+            bad = int(np.flatnonzero(core & ~np.isfinite(elevation))[0])
+            raise ValueError(
+                "topographic__elevation must be finite at core nodes "
+                f"(node {bad} is {elevation[bad]}); close NODATA nodes first, "
+                "e.g. grid.set_nodata_nodes_to_closed(z, nodata_value)")
+        if not core.any():
+            raise ValueError("grid has no core nodes: there is no ground for lava")
+        if particle_spacing is None:
+            particle_spacing = min(grid.dx, grid.dy)
+        particle_spacing = _positive("particle_spacing", particle_spacing, "m")
+        density = _positive("density", density, "kg/m3")
+        gravity = _positive("gravity", gravity, "m/s2")
+        slip_length = _positive("slip_length", slip_length, "m", allow_zero=True)
+        if sound_speed is not None:
+            sound_speed = _positive("sound_speed", sound_speed, "m/s")
+        if arrival_thickness is not None:
+            arrival_thickness = _positive("arrival_thickness", arrival_thickness, "m")
+        if rheology is None:
+            rheology = VFT.basalt()
+        rheology = as_rheology(rheology)
+        if getattr(rheology, "kind", None) not in ("viscous", "relaxation") or hasattr(
+                rheology, "apparent_viscosity"):
+            raise ValueError(
+                f"rheology {type(rheology).__name__} is not supported by the solver yet; "
+                "use Newtonian, VFT, Dragoni or Stora1999")
+        if not isinstance(method, str) or method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; "
+                             f"got {method!r}")
+        if thermal not in (False, None):
+            raise ValueError("thermal must be False: heat transfer is not available yet")
+        if isinstance(vents, Vent):
+            vents = [vents]
+        vents = list(vents)
+        for k, vent in enumerate(vents):
+            if not isinstance(vent, Vent):
+                raise ValueError(f"vents[{k}] must be a Vent, got {type(vent).__name__}")
+            self._check_vent(grid, vent, k)
+        if not isinstance(update_topography, bool):
+            raise ValueError(f"update_topography must be True or False, got {update_topography!r}")
+
+        super().__init__(grid)
+        self.initialize_output_fields()
+        for name in ("lava_surface__temperature", "lava__mean_temperature",
+                     "lava__arrival_time"):
+            grid.at_node[name].fill(np.nan)
+
+        self._terrain = Terrain(
+            elevation.reshape(grid.shape), self._node_kinds(grid).reshape(grid.shape),
+            (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
+        self._auto_sound_speed = sound_speed is None
+        if sound_speed is None:
+            sound_speed = self._sound_speed_for(
+                DEFAULT_THICKNESS_IN_SPACINGS * particle_spacing, gravity)
+        self._solver = WCSPHSolver(
+            self._terrain, particle_spacing, density, rheology, sound_speed,
+            vents=vents, gravity=gravity, slip_length=slip_length)
+        self._method = method
+        self._update_topography = update_topography
+        if arrival_thickness is None:
+            arrival_thickness = 0.5 * particle_spacing**3 / max(
+                grid.dx * grid.dy, particle_spacing**2)
+        self._arrival_thickness = arrival_thickness
+        self._deposited = np.zeros(grid.number_of_nodes)
+        self._update_fields()
+
+    @staticmethod
+    def _sound_speed_for(thickness, gravity):
+        return MACH_FACTOR * math.sqrt(2.0 * gravity * thickness)
+
+    @staticmethod
+    def _node_kinds(grid):
+        status = grid.status_at_node
+        kinds = np.full(grid.number_of_nodes, EXIT, dtype=np.int8)
+        kinds[status == NodeStatus.CORE] = FLOW
+        kinds[status == NodeStatus.CLOSED] = WALL
+        return kinds
+
+    @staticmethod
+    def _check_vent(grid, vent, k):
+        xmin, xmax = grid.x_of_node.min(), grid.x_of_node.max()
+        ymin, ymax = grid.y_of_node.min(), grid.y_of_node.max()
+        if not (xmin <= vent.x <= xmax and ymin <= vent.y <= ymax):
+            raise ValueError(
+                f"vents[{k}] at ({vent.x}, {vent.y}) is outside the grid: x must be in "
+                f"[{xmin}, {xmax}] m and y in [{ymin}, {ymax}] m")
+        node = grid.find_nearest_node((vent.x, vent.y))
+        status = grid.status_at_node[node]
+        if status != NodeStatus.CORE:
+            what = "closed" if status == NodeStatus.CLOSED else "a boundary node"
+            raise ValueError(
+                f"vents[{k}] at ({vent.x}, {vent.y}) is on node {node}, which is {what}; "
+                "a vent must be on an open core node")
+
+    # ------------------------------------------------------------------ lava
+    def add_lava(self, x=None, y=None, radius=None, height=None, box=None,
+                 temperature=1150.0):
+        """Place resting lava: a cylinder (``x, y, radius, height``) or a block
+        (``box=((x0, x1), (y0, y1), height)``), ``height`` above the ground.
+
+        Particles sit on a lattice of the particle spacing, in layers above
+        the ground, hydrostatically compressed. The shape must lie over open
+        core nodes.
+        """
+        s = self._solver.spacing
+        temperature = float(temperature)
+        if not (math.isfinite(temperature) and temperature > -273.15):
+            raise ValueError(f"temperature must be a finite number > -273.15 degC, "
+                             f"got {temperature!r}")
+        if box is not None:
+            if any(v is not None for v in (x, y, radius, height)):
+                raise ValueError("give either box or x, y, radius, height, not both")
+            try:
+                (bx0, bx1), (by0, by1), height = box
+                bx0, bx1, by0, by1 = map(float, (bx0, bx1, by0, by1))
+            except (TypeError, ValueError):
+                raise ValueError(f"box must be ((x0, x1), (y0, y1), height), got {box!r}")
+            if not (bx1 > bx0 and by1 > by0):
+                raise ValueError(f"box must have x1 > x0 and y1 > y0, got {box!r}")
+            height = _positive("box height", height, "m")
+            px = np.arange(bx0 + 0.5 * s, bx1, s)
+            py = np.arange(by0 + 0.5 * s, by1, s)
+            px, py = (a.ravel() for a in np.meshgrid(px, py))
+            what = "box"
+        else:
+            if x is None or y is None or radius is None or height is None:
+                raise ValueError("add_lava needs x, y, radius and height, or box")
+            x = float(x)
+            y = float(y)
+            radius = _positive("radius", radius, "m")
+            height = _positive("height", height, "m")
+            k = int(radius / s) + 1
+            offsets = (np.arange(-k, k) + 0.5) * s
+            ox, oy = (a.ravel() for a in np.meshgrid(offsets, offsets))
+            inside = ox**2 + oy**2 <= radius**2
+            px, py = x + ox[inside], y + oy[inside]
+            what = "radius"
+        if px.size == 0:
+            raise ValueError(f"the lava to add is smaller than one particle spacing ({s} m)")
+        kinds = np.array([self._terrain.node_kind_at(a, b) for a, b in zip(px, py)])
+        if np.any(kinds != FLOW):
+            raise ValueError(
+                f"the lava to add ({what}) reaches over closed or boundary nodes; "
+                "keep it over open core nodes")
+        n_layers = max(int(round(height / s)), 1)
+        ground = self._terrain.heights(px, py)
+        layers = (np.arange(n_layers) + 0.5) * s
+        pz = (ground[:, None] + layers[None, :]).ravel()
+        depth = np.broadcast_to(n_layers * s - layers, (px.size, n_layers)).ravel()
+        px = np.repeat(px, n_layers)
+        py = np.repeat(py, n_layers)
+        solver = self._solver
+        if self._auto_sound_speed and solver.steps == 0:
+            wanted = self._sound_speed_for(n_layers * s, solver.gravity)
+            if wanted > solver.sound_speed:
+                old = solver.sound_speed
+                p = solver.particles
+                p.density[:] = solver.rest_density + (p.density - solver.rest_density) * (
+                    old / wanted) ** 2
+                solver.sound_speed = wanted
+        solver.add_particles(px, py, pz, temperature, depth=depth)
+        self._update_fields()
+
+    # ----------------------------------------------------------------- run
+    def run_one_step(self, dt, progress=None):
+        """Advance the flow by exactly ``dt`` simulated seconds.
+
+        The solver takes as many substeps as its stability conditions need;
+        grid fields are updated at the end. If the run goes unstable a
+        :class:`~landlab_lava.LavaFlowInstabilityError` is raised and the
+        fields keep the state of the last completed call.
+        """
+        dt = _positive("dt", dt, "s")
+        self._solver.advance(dt, progress=progress)
+        self._update_fields()
+
+    def _update_fields(self):
+        grid = self._grid
+        p = self._solver.particles
+        n_nodes = grid.number_of_nodes
+        thickness = np.empty(n_nodes)
+        solid = np.empty(n_nodes)
+        mean_t = np.empty(n_nodes)
+        top_z = np.empty(n_nodes)
+        top_t = np.empty(n_nodes)
+        t = self._terrain
+        particles_to_nodes(p.x, p.y, p.z, p.temperature, p.is_solid,
+                           self._solver.spacing, t.kind, t.x0, t.y0, t.dx, t.dy,
+                           thickness, solid, mean_t, top_z, top_t)
+        at = grid.at_node
+        at["lava__thickness"][:] = thickness
+        at["lava_deposit__thickness"][:] = solid
+        at["lava__mean_temperature"][:] = mean_t
+        at["lava_surface__temperature"][:] = top_t
+        np.maximum(at["lava__max_thickness"], thickness, out=at["lava__max_thickness"])
+        arrival = at["lava__arrival_time"]
+        new = np.isnan(arrival) & (thickness >= self._arrival_thickness)
+        arrival[new] = self._solver.time
+        if self._update_topography:
+            at["topographic__elevation"] += solid - self._deposited
+            self._deposited = solid
+
+    # ----------------------------------------------------------- properties
+    @property
+    def time(self):
+        """Simulated time so far (s)."""
+        return self._solver.time
+
+    @property
+    def particle_spacing(self):
+        """Particle spacing (m)."""
+        return self._solver.spacing
+
+    @property
+    def sound_speed(self):
+        """Numerical speed of sound (m/s)."""
+        return self._solver.sound_speed
+
+    @property
+    def rheology(self):
+        """The rheology law."""
+        return self._solver.rheology
+
+    @property
+    def particles(self):
+        """The particles as an :class:`xarray.Dataset` on dimension ``particle``."""
+        solver = self._solver
+        p = solver.particles
+        viscosity = np.broadcast_to(
+            np.asarray(solver.rheology.viscosity(p.temperature), dtype=float), (p.n,))
+        units = {"x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
+                 "temperature": "degC", "density": "kg/m3"}
+        data = {name: ("particle", getattr(p, name).copy(), {"units": u})
+                for name, u in units.items()}
+        data["viscosity"] = ("particle", viscosity.copy(), {"units": "Pa s"})
+        data["is_surface"] = ("particle", p.is_surface.copy())
+        data["is_solid"] = ("particle", p.is_solid.copy())
+        return xr.Dataset(data, coords={"particle": p.ident.copy()},
+                          attrs={"time": solver.time, "particle_spacing": solver.spacing})
+
+    @property
+    def stats(self):
+        """Counters of the run: steps, last ``dt``, particles, volumes (m3),
+        wall time (s) and what limits the step."""
+        s = self._solver
+        vp = s.particle_volume
+        n = s.particles.n
+        return {
+            "steps": s.steps,
+            "dt": s.last_dt,
+            "dt_limit": s.last_limit,
+            "n_particles": n,
+            "n_active": int(n - s.particles.is_solid.sum()),
+            "particle_steps": s.particle_steps,
+            "erupted_volume": s.erupted_volume,
+            "emitted_volume": s.emitted_count * vp,
+            "added_volume": s.added_count * vp,
+            "lost_volume": s.lost_count * vp,
+            "wall_time": s.wall_time,
+            "sound_speed": s.sound_speed,
+        }

@@ -1,0 +1,72 @@
+"""From particles to node fields on a raster.
+
+Each particle is a cube of side ``s``; seen from above it is a square
+footprint of side ``s`` centred on the particle. Its volume ``s^3`` is shared
+among the node cells its footprint overlaps, in proportion to the overlap
+area, so the thickness ``sum over particles of s^3 * overlap / (s^2 dx dy)``
+conserves volume exactly and stays smooth when particles are coarser than
+the DEM. Shares that would fall on a wall or exit node (which have no cell)
+go to the particle's own node instead.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from .terrain import FLOW
+
+
+@njit(cache=True)
+def particles_to_nodes(x, y, z, temperature, is_solid, spacing, kind, x0, y0,
+                       dx, dy, thickness, solid_thickness, mean_temperature,
+                       top_z, top_temperature):
+    """Fill the node arrays (flattened row-major, shape of ``kind``).
+
+    ``thickness`` and ``solid_thickness`` in m; ``mean_temperature`` is the
+    volume-weighted mean (NaN without lava); ``top_temperature`` is the
+    temperature of the highest particle over the node (NaN without lava).
+    """
+    ny, nx = kind.shape
+    thickness[:] = 0.0
+    solid_thickness[:] = 0.0
+    mean_temperature[:] = 0.0
+    top_z[:] = -np.inf
+    top_temperature[:] = np.nan
+    half = 0.5 * spacing
+    depth_per_area = spacing / (dx * dy)  # s^3 / s^2 / (dx dy) per unit overlap
+    for i in range(x.shape[0]):
+        c_home = int(math.floor((x[i] - x0) / dx + 0.5))
+        r_home = int(math.floor((y[i] - y0) / dy + 0.5))
+        if c_home < 0 or c_home >= nx or r_home < 0 or r_home >= ny:
+            continue
+        home = r_home * nx + c_home
+        c_lo = max(int(math.floor((x[i] - half - x0) / dx + 0.5)), 0)
+        c_hi = min(int(math.floor((x[i] + half - x0) / dx + 0.5)), nx - 1)
+        r_lo = max(int(math.floor((y[i] - half - y0) / dy + 0.5)), 0)
+        r_hi = min(int(math.floor((y[i] + half - y0) / dy + 0.5)), ny - 1)
+        for r in range(r_lo, r_hi + 1):
+            oy = (min(y[i] + half, y0 + (r + 0.5) * dy)
+                  - max(y[i] - half, y0 + (r - 0.5) * dy))
+            if oy <= 0.0:
+                continue
+            for c in range(c_lo, c_hi + 1):
+                ox = (min(x[i] + half, x0 + (c + 0.5) * dx)
+                      - max(x[i] - half, x0 + (c - 0.5) * dx))
+                if ox <= 0.0:
+                    continue
+                node = r * nx + c
+                if kind[r, c] != FLOW:
+                    node = home
+                depth = ox * oy * depth_per_area
+                thickness[node] += depth
+                if is_solid[i]:
+                    solid_thickness[node] += depth
+                mean_temperature[node] += depth * temperature[i]
+                if z[i] > top_z[node]:
+                    top_z[node] = z[i]
+                    top_temperature[node] = temperature[i]
+    for node in range(thickness.shape[0]):
+        if thickness[node] > 0.0:
+            mean_temperature[node] /= thickness[node]
+        else:
+            mean_temperature[node] = np.nan

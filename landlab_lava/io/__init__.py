@@ -1,0 +1,1 @@
+"""Input and output: maps, netCDF files of grid fields."""

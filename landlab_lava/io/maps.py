@@ -1,0 +1,373 @@
+"""Maps and netCDF files of the node fields of a Landlab raster grid.
+
+Functions
+---------
+hillshade
+    Shaded relief of a 2-D elevation array, in [0, 1].
+plot_lava_map
+    Hillshade in grey with a lava field coloured on top; optionally a PNG.
+write_fields_netcdf
+    Node fields to a netCDF file through xarray, written safely (temporary
+    file in the same folder, then renamed).
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects with the Agg
+canvas; :mod:`matplotlib.pyplot` is never imported, so nothing here opens a
+window or changes the global backend.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["hillshade", "plot_lava_map", "write_fields_netcdf", "FIELD_ATTRS"]
+
+#: Units and long names of the fields of the public contract (DESIGN section
+#: 2), used when neither the caller nor the grid says better.
+FIELD_ATTRS = {
+    "topographic__elevation": {
+        "units": "m",
+        "long_name": "Land surface topographic elevation",
+    },
+    "lava__thickness": {
+        "units": "m",
+        "long_name": "Lava above the ground at the node, liquid and solid",
+    },
+    "lava_surface__temperature": {
+        "units": "degC",
+        "long_name": "Temperature of the lava's top surface",
+    },
+    "lava__mean_temperature": {
+        "units": "degC",
+        "long_name": "Thickness-averaged temperature of the lava",
+    },
+    "lava__max_thickness": {
+        "units": "m",
+        "long_name": "Largest lava thickness seen so far",
+    },
+    "lava__arrival_time": {
+        "units": "s",
+        "long_name": "First time the lava thickness passed the threshold",
+    },
+    "lava_deposit__thickness": {
+        "units": "m",
+        "long_name": "Thickness of solidified lava",
+    },
+}
+
+
+def hillshade(z, dx, azimuth=315.0, altitude=45.0):
+    """Shaded relief of an elevation array, lit by a distant source.
+
+    Rows of ``z`` run along +y (south to north, as in Landlab's node order),
+    columns along +x (west to east).
+
+    Parameters
+    ----------
+    z : array_like of float, shape (n_rows, n_cols)
+        Elevation (m). NaN propagates to the neighbouring shades.
+    dx : float or (float, float)
+        Node spacing (m), or ``(dy, dx)`` when they differ; > 0.
+    azimuth : float, optional
+        Direction the light comes from, in degrees clockwise from north
+        (+y); the default 315 lights from the north-west.
+    altitude : float, optional
+        Angle of the light above the horizon, in degrees, in [0, 90].
+
+    Returns
+    -------
+    ndarray of float, shape (n_rows, n_cols)
+        The cosine of the angle between the surface normal and the light,
+        clipped to [0, 1]: 1 faces the light, 0 is in shadow.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` is not 2-D with at least 2 nodes each way, or ``dx``,
+        ``azimuth`` or ``altitude`` is out of range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab_lava.io.maps import hillshade
+    >>> flat = hillshade(np.zeros((3, 3)), 1.0, altitude=30.0)
+    >>> bool(np.allclose(flat, 0.5))
+    True
+    >>> ramp = np.tile(np.arange(4.0), (3, 1))  # rises toward the east
+    >>> bool((hillshade(ramp, 1.0, azimuth=90.0) < hillshade(ramp, 1.0, azimuth=270.0)).all())
+    True
+    """
+    z = np.asarray(z, dtype=float)
+    if z.ndim != 2 or min(z.shape) < 2:
+        raise ValueError(f"z: expected a 2-D array at least 2 x 2, got shape {z.shape}")
+    spacing = np.broadcast_to(np.asarray(dx, dtype=float), (2,))
+    if not (np.all(np.isfinite(spacing)) and np.all(spacing > 0.0)):
+        raise ValueError(f"dx: must be > 0 and finite, got {dx!r}")
+    if not np.isfinite(azimuth):
+        raise ValueError(f"azimuth: must be finite, got {azimuth!r}")
+    if not (np.isfinite(altitude) and 0.0 <= altitude <= 90.0):
+        raise ValueError(f"altitude: must be in [0, 90] degrees, got {altitude!r}")
+
+    dz_dy, dz_dx = np.gradient(z, spacing[0], spacing[1])
+    az = np.deg2rad(azimuth)
+    alt = np.deg2rad(altitude)
+    light = np.array([np.sin(az) * np.cos(alt), np.cos(az) * np.cos(alt), np.sin(alt)])
+    # Unit normal (-dz/dx, -dz/dy, 1) / norm, dotted with the light.
+    shade = (-dz_dx * light[0] - dz_dy * light[1] + light[2]) / np.sqrt(
+        1.0 + dz_dx**2 + dz_dy**2
+    )
+    return np.clip(shade, 0.0, 1.0)
+
+
+def _node_array(grid, name):
+    """The node field ``name`` of ``grid`` as a 2-D (rows, cols) array."""
+    if name not in grid.at_node:
+        raise ValueError(
+            f"field: {name!r} is not a node field of the grid "
+            f"(it has {sorted(grid.at_node.keys())})"
+        )
+    return np.asarray(grid.at_node[name]).reshape(grid.shape)
+
+
+def _check_raster(grid):
+    shape = getattr(grid, "shape", None)
+    if shape is None or len(shape) != 2 or int(np.prod(shape)) != grid.number_of_nodes:
+        raise ValueError("grid: expected a landlab RasterModelGrid")
+
+
+def _grid_units(grid, name):
+    """Units the grid records for a node field, or None if unknown."""
+    try:
+        units = grid.at_node.units[name]
+    except (AttributeError, KeyError):
+        return None
+    return None if units in (None, "", "?", "-") else str(units)
+
+
+def _field_attrs(grid, name, attrs=None):
+    """``{"units": ..., "long_name": ...}`` for a node field.
+
+    Looked up in ``attrs`` (either ``{"units", "long_name"}`` dicts, or a
+    component's ``_info`` whose ``doc`` becomes the long name), then the
+    units the grid records, then :data:`FIELD_ATTRS`, then defaults.
+    """
+    entry = dict((attrs or {}).get(name) or {})
+    known = FIELD_ATTRS.get(name, {})
+    units = entry.get("units") or _grid_units(grid, name) or known.get("units") or "1"
+    long_name = (
+        entry.get("long_name")
+        or entry.get("doc")
+        or known.get("long_name")
+        or name.replace("__", " ").replace("_", " ")
+    )
+    return {"units": str(units), "long_name": " ".join(str(long_name).split())}
+
+
+def _coordinates(grid):
+    """1-D x and y of the raster's columns and rows (m)."""
+    x = np.asarray(grid.x_of_node, dtype=float).reshape(grid.shape)[0, :]
+    y = np.asarray(grid.y_of_node, dtype=float).reshape(grid.shape)[:, 0]
+    return x, y
+
+
+def _temporary_sibling(path):
+    """A fresh hidden name in the same folder as ``path``."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
+
+
+def _safe_write(path, write):
+    """Call ``write(tmp)`` on a temporary sibling of ``path``, then rename it.
+
+    The temporary file is removed if ``write`` fails, so a failed write
+    leaves neither a partial ``path`` nor a stray file.
+    """
+    path = Path(path)
+    tmp = _temporary_sibling(path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def plot_lava_map(
+    grid,
+    field="lava__thickness",
+    ax=None,
+    path=None,
+    title=None,
+    *,
+    cmap="inferno",
+    attrs=None,
+    dpi=150,
+):
+    """Map of a lava field over the hillshaded topography.
+
+    Parameters
+    ----------
+    grid : landlab.RasterModelGrid
+        A raster grid with the node fields ``topographic__elevation`` and
+        ``field``.
+    field : str, optional
+        The node field to colour; it is drawn where it is > 0 and masked
+        (transparent) elsewhere, NaN included.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; by default a new figure (Agg canvas) is made.
+    path : str or os.PathLike, optional
+        If given, the figure is saved there as a PNG (safe write: temporary
+        file in the same folder, then renamed).
+    title : str, optional
+        Title of the axes; by default the field's long name.
+    cmap : str or matplotlib.colors.Colormap, optional
+        Colour map of the lava field.
+    attrs : dict, optional
+        Units and long names by field name (see :func:`write_fields_netcdf`),
+        for the colour bar's label.
+    dpi : int, optional
+        Resolution of the saved PNG.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on (``ax.figure`` is the figure).
+
+    Raises
+    ------
+    ValueError
+        If the grid is not a raster or lacks one of the fields.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    _check_raster(grid)
+    z = _node_array(grid, "topographic__elevation").astype(float)
+    values = _node_array(grid, field).astype(float)
+    meta = _field_attrs(grid, field, attrs)
+
+    if ax is None:
+        fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot()
+    fig = ax.figure
+
+    x, y = _coordinates(grid)
+    dx = float(x[1] - x[0]) if x.size > 1 else float(grid.dx)
+    dy = float(y[1] - y[0]) if y.size > 1 else float(grid.dy)
+    extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
+
+    shade = hillshade(np.where(np.isfinite(z), z, np.nanmin(z)), (dy, dx))
+    ax.imshow(
+        shade, cmap="gray", vmin=0.0, vmax=1.0, origin="lower", extent=extent,
+        interpolation="nearest",
+    )
+
+    lava = np.ma.masked_where(~(values > 0.0), values)
+    if lava.count():
+        vmin, vmax = float(lava.min()), float(lava.max())
+        if meta["units"] == "m" or vmax <= vmin:
+            vmin = 0.0  # thicknesses read from zero
+    else:
+        vmin, vmax = 0.0, 1.0
+    image = ax.imshow(
+        lava, cmap=cmap, vmin=vmin, vmax=vmax, origin="lower", extent=extent,
+        interpolation="nearest", alpha=0.9,
+    )
+    bar = fig.colorbar(image, ax=ax, shrink=0.85)
+    bar.set_label(f"{field} ({meta['units']})")
+
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.set_title(meta["long_name"] if title is None else title)
+
+    if path is not None:
+        _safe_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    return ax
+
+
+def write_fields_netcdf(grid, path, names, attrs=None, *, global_attrs=None):
+    """Write node fields of a raster grid to a netCDF file through xarray.
+
+    Each field becomes a variable on dims ``("y", "x")`` with coordinates
+    ``x`` and ``y`` in metres (node positions) and the attributes ``units``
+    and ``long_name``. The file is written under a temporary name in the
+    same folder and renamed onto ``path``, so a reader never sees a partial
+    file and a failed write leaves nothing behind.
+
+    Parameters
+    ----------
+    grid : landlab.RasterModelGrid
+        The grid whose node fields are written.
+    path : str or os.PathLike
+        The netCDF file to write (replaced if it exists); its folder must
+        exist.
+    names : iterable of str
+        Names of the node fields to write.
+    attrs : dict, optional
+        By field name, a dict with ``units`` and ``long_name``; a Landlab
+        component's ``_info`` works as is (its ``doc`` is the long name).
+        Missing entries come from the units the grid records, then from
+        :data:`FIELD_ATTRS`.
+    global_attrs : dict, optional
+        Extra global attributes of the file (e.g. ``{"time": 60.0}``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ValueError
+        If the grid is not a raster, ``names`` is empty or a name is not a
+        node field.
+
+    Examples
+    --------
+    >>> import tempfile, os, xarray as xr
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_lava.io.maps import write_fields_netcdf
+    >>> grid = RasterModelGrid((3, 4), xy_spacing=5.0)
+    >>> _ = grid.add_ones("lava__thickness", at="node")
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     out = write_fields_netcdf(grid, os.path.join(folder, "a.nc"),
+    ...                               ["lava__thickness"])
+    ...     with xr.open_dataset(out) as ds:
+    ...         print(ds["lava__thickness"].dims, ds["lava__thickness"].attrs["units"])
+    ('y', 'x') m
+    """
+    import xarray as xr
+
+    _check_raster(grid)
+    if isinstance(names, str):
+        names = [names]
+    names = list(dict.fromkeys(names))
+    if not names:
+        raise ValueError("names: expected at least one field name")
+
+    x, y = _coordinates(grid)
+    data_vars = {}
+    for name in names:
+        values = _node_array(grid, name)
+        if values.dtype == bool:
+            values = values.astype(np.int8)
+        data_vars[name] = xr.Variable(("y", "x"), np.array(values), _field_attrs(grid, name, attrs))
+
+    ds = xr.Dataset(
+        data_vars,
+        coords={
+            "x": ("x", x, {"units": "m", "long_name": "x of node", "axis": "X"}),
+            "y": ("y", y, {"units": "m", "long_name": "y of node", "axis": "Y"}),
+        },
+        attrs={"Conventions": "CF-1.8", "source": "landlab-lava", **(global_attrs or {})},
+    )
+    return _safe_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4"))

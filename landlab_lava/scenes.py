@@ -1,0 +1,246 @@
+"""Ready-made scenes: DEMs on Landlab grids for demos, tests and benchmarks.
+
+Each function returns a :class:`landlab.RasterModelGrid` carrying the field
+``topographic__elevation`` (m, at nodes). The perimeter nodes keep Landlab's
+default status (open, fixed value): lava that reaches the edge of the DEM
+leaves the domain and is removed by the solver.
+
+Functions
+---------
+synthetic_volcano
+    A cone with a summit crater on a low, gently tilted plain (the seed
+    paper's own scene).
+flat_plane
+    A flat, horizontal plane at zero elevation (gravity-current benchmarks).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+from landlab import RasterModelGrid
+
+__all__ = ["synthetic_volcano", "flat_plane"]
+
+
+def _check_shape(shape, minimum=3):
+    """Return ``shape`` as a tuple of two ints, or raise ``ValueError``."""
+    try:
+        rows, cols = shape
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"shape: expected a pair (n_rows, n_cols), got {shape!r}"
+        ) from None
+    out = []
+    for n in (rows, cols):
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, numbers.Integral):
+            raise ValueError(f"shape: expected integers, got {shape!r}")
+        if n < minimum:
+            raise ValueError(
+                f"shape: each dimension must be at least {minimum}, got {shape!r}"
+            )
+        out.append(int(n))
+    return tuple(out)
+
+
+def _check_number(name, value, *, positive=False, nonnegative=False):
+    """Return ``value`` as a finite float, or raise ``ValueError`` naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: must be finite, got {value!r}")
+    if positive and not value > 0.0:
+        raise ValueError(f"{name}: must be > 0, got {value!r}")
+    if nonnegative and not value >= 0.0:
+        raise ValueError(f"{name}: must be >= 0, got {value!r}")
+    return value
+
+
+def _smooth(field, passes):
+    """Smooth a 2-D array with ``passes`` passes of a 3x3 box filter."""
+    out = np.asarray(field, dtype=float)
+    for _ in range(passes):
+        padded = np.pad(out, 1, mode="edge")
+        acc = np.zeros_like(out)
+        for di in (0, 1, 2):
+            for dj in (0, 1, 2):
+                acc += padded[di : di + out.shape[0], dj : dj + out.shape[1]]
+        out = acc / 9.0
+    return out
+
+
+def _roughness(shape, spacing, rms_slope, seed, passes=4):
+    """Smooth seeded random relief whose RMS slope is ``rms_slope`` (m/m)."""
+    if rms_slope == 0.0:
+        return np.zeros(shape)
+    rng = np.random.default_rng(seed)
+    noise = _smooth(rng.standard_normal(shape), passes)
+    noise -= noise.mean()
+    dz_dy, dz_dx = np.gradient(noise, spacing)
+    rms = math.sqrt(float(np.mean(dz_dx**2 + dz_dy**2)))
+    if rms == 0.0:  # pragma: no cover - only for degenerate tiny grids
+        return np.zeros(shape)
+    return noise * (rms_slope / rms)
+
+
+def synthetic_volcano(
+    shape=(121, 121),
+    spacing=10.0,
+    height=300.0,
+    radius=500.0,
+    crater_radius=60.0,
+    crater_depth=20.0,
+    slope_noise=0.0,
+    seed=0,
+    *,
+    tilt=0.01,
+):
+    """A conical volcano with a summit crater on a low, gently tilted plain.
+
+    The elevation is the sum of three parts:
+
+    1. a cone centred on the grid, ``height * (1 - r / radius)`` for
+       ``r < radius`` and 0 beyond (the base plain), whose summit is cut by a
+       parabolic bowl crater of radius ``crater_radius``, ``crater_depth``
+       below its rim and continuous with the flank at the rim;
+    2. a regional plane dipping toward -y (south) with gradient ``tilt``,
+       zero at the centre, so that the crater overflows, and the flow runs
+       out on the plain, in a definite direction rather than symmetrically;
+    3. if ``slope_noise > 0``, a smooth random relief from ``seed`` whose
+       RMS slope is ``slope_noise``, so that lava picks a path of its own.
+
+    Parameters
+    ----------
+    shape : tuple of int, optional
+        Number of node rows and columns, each at least 3.
+    spacing : float, optional
+        Node spacing (m), > 0.
+    height : float, optional
+        Height of the cone's apex above the base plain (m), > 0; the rim of
+        the crater is lower, ``height * (1 - crater_radius / radius)``.
+    radius : float, optional
+        Radius of the cone's base (m), > 0.
+    crater_radius : float, optional
+        Radius of the crater's rim (m), ``0 <= crater_radius < radius``.
+    crater_depth : float, optional
+        Depth of the crater's centre below its rim (m), >= 0 and less than
+        the rim's height.
+    slope_noise : float, optional
+        RMS slope (m/m) of the seeded random roughness, >= 0; 0 gives none.
+    seed : int, optional
+        Seed of the random roughness (``numpy.random.default_rng``).
+    tilt : float, optional
+        Gradient (m/m) of the regional plane dipping toward -y, >= 0.
+
+    Returns
+    -------
+    grid : landlab.RasterModelGrid
+        The grid, with the node field ``topographic__elevation`` (m).
+        Perimeter nodes are left open.
+    vent_xy : tuple of float
+        The (x, y) of the crater's centre (m), the grid's centre.
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range; the message names it.
+
+    Examples
+    --------
+    >>> from landlab_lava.scenes import synthetic_volcano
+    >>> grid, (x, y) = synthetic_volcano(
+    ...     shape=(5, 5), spacing=10.0, height=30.0, radius=20.0,
+    ...     crater_radius=5.0, crater_depth=2.0, tilt=0.0,
+    ... )
+    >>> x, y
+    (20.0, 20.0)
+    >>> z = grid.at_node["topographic__elevation"].reshape(grid.shape)
+    >>> z.round(2)
+    array([[ 0.  ,  0.  ,  0.  ,  0.  ,  0.  ],
+           [ 0.  ,  8.79, 15.  ,  8.79,  0.  ],
+           [ 0.  , 15.  , 20.5 , 15.  ,  0.  ],
+           [ 0.  ,  8.79, 15.  ,  8.79,  0.  ],
+           [ 0.  ,  0.  ,  0.  ,  0.  ,  0.  ]])
+
+    The crater's centre sits ``crater_depth`` below the rim (22.5 m here).
+    """
+    shape = _check_shape(shape)
+    spacing = _check_number("spacing", spacing, positive=True)
+    height = _check_number("height", height, positive=True)
+    radius = _check_number("radius", radius, positive=True)
+    crater_radius = _check_number("crater_radius", crater_radius, nonnegative=True)
+    crater_depth = _check_number("crater_depth", crater_depth, nonnegative=True)
+    slope_noise = _check_number("slope_noise", slope_noise, nonnegative=True)
+    tilt = _check_number("tilt", tilt, nonnegative=True)
+    if isinstance(seed, (bool, np.bool_)) or not (
+        seed is None or isinstance(seed, numbers.Integral)
+    ):
+        raise ValueError(f"seed: expected an integer or None, got {seed!r}")
+    if crater_radius >= radius:
+        raise ValueError(
+            f"crater_radius: must be less than radius ({radius!r}), "
+            f"got {crater_radius!r}"
+        )
+    rim = height * (1.0 - crater_radius / radius)
+    if crater_depth >= rim:
+        raise ValueError(
+            f"crater_depth: must be less than the rim's height ({rim!r} m), "
+            f"got {crater_depth!r}"
+        )
+
+    grid = RasterModelGrid(shape, xy_spacing=spacing)
+    x_centre = 0.5 * (shape[1] - 1) * spacing
+    y_centre = 0.5 * (shape[0] - 1) * spacing
+    dx = grid.x_of_node - x_centre
+    dy = grid.y_of_node - y_centre
+    r = np.hypot(dx, dy)
+
+    z = height * np.clip(1.0 - r / radius, 0.0, None)
+    if crater_radius > 0.0:
+        inside = r < crater_radius
+        z[inside] = rim - crater_depth * (1.0 - (r[inside] / crater_radius) ** 2)
+    z += tilt * dy
+    z += _roughness(shape, spacing, slope_noise, seed).ravel()
+
+    grid.add_field("topographic__elevation", z, at="node", units="m")
+    return grid, (float(x_centre), float(y_centre))
+
+
+def flat_plane(shape, spacing):
+    """A horizontal plane at zero elevation.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        Number of node rows and columns, each at least 3.
+    spacing : float
+        Node spacing (m), > 0.
+
+    Returns
+    -------
+    landlab.RasterModelGrid
+        The grid, with the node field ``topographic__elevation`` set to 0 m.
+        Perimeter nodes are left open.
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range; the message names it.
+
+    Examples
+    --------
+    >>> from landlab_lava.scenes import flat_plane
+    >>> grid = flat_plane((3, 4), spacing=2.0)
+    >>> grid.shape, float(grid.dx)
+    ((3, 4), 2.0)
+    >>> float(abs(grid.at_node["topographic__elevation"]).max())
+    0.0
+    """
+    shape = _check_shape(shape)
+    spacing = _check_number("spacing", spacing, positive=True)
+    grid = RasterModelGrid(shape, xy_spacing=spacing)
+    grid.add_zeros("topographic__elevation", at="node", units="m")
+    return grid

@@ -1,0 +1,106 @@
+"""Walls and ground as a continuum beyond a plane (semi-analytical boundary).
+
+A particle closer than the support radius ``2 h`` to the ground (or to a wall
+face) misses part of its neighbourhood. We fill the missing half-space with
+a continuum of lava at the particle's density whose pressure is the
+hydrostatic extension of the particle's own, ``P(x') = P_i + rho g.(x' - x_i)``,
+and whose velocity is the Navier-slip extension of the particle's
+(zero at a distance ``slip_length`` beyond the plane). The SPH sums over that
+continuum reduce to three functions of the distance ``d`` to the plane, found
+once by quadrature (with ``s`` the distance beyond the particle and ``W`` the
+kernel):
+
+- ``A(d) = -2 pi int_d^{2h} s W(s) ds`` (1/m): the normal component of
+  ``int grad W dV'`` over the wall region;
+- ``B(d) = -2 pi int_d^{2h} s^2 W(s) ds``: its normal-normal first moment;
+- ``T(d) = pi int_d^{2h} int_s^{2h} W'(r) (r^2 - s^2) dr ds``: its
+  tangential-tangential first moment.
+
+With ``n`` the unit normal into the lava, the wall adds to a particle
+
+- acceleration ``-(2 P_i / rho_i) A n + B (g.n) n + T (g - (g.n) n)``
+  (for the whole space ``B = T = -1``, so a particle deep in a resting pool
+  or at a wall feels exactly the hydrostatic gradient);
+- density rate ``rho_i (v_i . n) A``;
+- a tangential drag ``-(2 mu_i / rho_i) A / (d + slip_length) v_t``, the
+  Morris et al. (1997) viscous operator over the continuum, applied
+  implicitly by the integrator so that it never limits the step.
+
+Cost is one table look-up per particle and plane, not a second neighbour
+loop over ghost particles.
+
+References
+----------
+Morris, J. P., Fox, P. J., & Zhu, Y. (1997). Modeling low Reynolds number
+incompressible flows using SPH. J. Comput. Phys. 136, 214-226.
+
+Ferrand, M., Laurence, D. R., Rogers, B. D., Violeau, D., & Kassiotis, C.
+(2013). Unified semi-analytical wall boundary conditions for inviscid,
+laminar or turbulent flows in the meshless SPH method. Int. J. Numer. Meth.
+Fluids 71, 446-472.
+"""
+import numpy as np
+from numba import njit
+
+from .kernels import kernel_value
+
+#: Samples of the wall functions over ``d / h`` in ``[0, 2]``.
+TABLE_SIZE = 2049
+
+
+def wall_tables(size=TABLE_SIZE):
+    """Tabulate ``A h``, ``B`` and ``T`` at ``d / h = linspace(0, 2, size)``.
+
+    Returns an array of shape ``(3, size)`` for ``h = 1``; ``A`` scales as
+    ``1 / h``, ``B`` and ``T`` do not depend on ``h``.
+
+    Examples
+    --------
+    >>> from landlab_lava.sph.boundary import wall_tables
+    >>> table = wall_tables()
+    >>> [round(float(v), 4) for v in table[1:, 0]]  # half of -1 at the plane
+    [-0.5, -0.5]
+    >>> [abs(float(v)) for v in table[:, -1]]  # nothing beyond the support
+    [0.0, 0.0, 0.0]
+    """
+    fine = 64 * (size - 1) + 1
+    s = np.linspace(0.0, 2.0, fine)
+    w = kernel_value(s, 1.0)
+    dwdr = np.gradient(w, s)
+
+    def tail(values):
+        # int_s^2 of values, on the fine grid (trapezoid, from the right)
+        seg = 0.5 * (values[1:] + values[:-1]) * np.diff(s)
+        out = np.zeros_like(values)
+        out[:-1] = np.cumsum(seg[::-1])[::-1]
+        return out
+
+    a = -2.0 * np.pi * tail(s * w)
+    b = -2.0 * np.pi * tail(s * s * w)
+    inner = tail(dwdr * s * s) + s * s * w  # int_s^2 W'(r) (r^2 - s^2) dr
+    t = np.pi * tail(inner)
+    return np.ascontiguousarray(np.stack([a, b, t])[:, ::64])
+
+
+WALL_TABLE = wall_tables()
+
+
+@njit(cache=True, inline="always")
+def wall_functions(d, h, table):
+    """``(A, B, T)`` at distance ``d`` from a plane, by linear interpolation.
+
+    ``d`` below zero is read as zero; beyond ``2 h`` all three vanish.
+    """
+    q = d / h
+    if q >= 2.0:
+        return 0.0, 0.0, 0.0
+    if q < 0.0:
+        q = 0.0
+    size = table.shape[1]
+    u = q * (size - 1) / 2.0
+    k = min(int(u), size - 2)
+    f = u - k
+    a = (1.0 - f) * table[0, k] + f * table[0, k + 1]
+    b = (1.0 - f) * table[1, k] + f * table[1, k + 1]
+    t = (1.0 - f) * table[2, k] + f * table[2, k + 1]
+    return a / h, b, t

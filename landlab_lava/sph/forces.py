@@ -1,0 +1,173 @@
+"""The interaction pass: every pairwise SPH term in one gather loop.
+
+For each particle ``i`` (in parallel, no write races: each thread writes only
+its own particle) the loop visits its neighbours once through the column
+grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
+``x_ij = x_i - x_j``, ``v_ij = v_i - v_j`` and ``V_j = m / rho_j``:
+
+- **pressure** (Stora et al. 1999, eq. 2; Desbrun & Gascuel 1996):
+  ``a_i -= sum_j m (P_i / rho_i^2 + P_j / rho_j^2) F x_ij``, with the state
+  equation ``P = k (rho - rho0)`` evaluated by the caller;
+- **continuity** (density rate): ``drho_i = sum_j m (v_ij . x_ij) F``;
+- **density diffusion** (delta-SPH, Molteni & Colagrossi 2009, with the
+  hydrostatic correction of Fourtakas et al. 2019):
+  ``drho_i += -2 delta h c sum_j V_j (rho_j - rho_i - rho0 g (z_i - z_j) / k) F``,
+  which removes the checkerboard pressure noise of weakly compressible SPH
+  without disturbing a resting, hydrostatically compressed pool;
+- **laminar viscosity** (Morris et al. 1997), for viscous rheologies:
+  ``a_i += sum_j m (mu_i + mu_j) / (rho_i rho_j) F r^2 / (r^2 + 0.01 h^2) v_ij``;
+- **kernel mean velocity**, for the seed's relaxation viscosity
+  (Stora et al. 1999, section 2.3): ``<v>_i = sum_j V_j W_ij v_j /
+  sum_j V_j W_ij`` (self included, Shepard-normalised so that a free surface
+  is not dragged toward rest);
+
+then the ground and wall terms of :mod:`.boundary` and gravity.
+
+References
+----------
+Molteni, D., & Colagrossi, A. (2009). A simple procedure to improve the
+pressure evaluation in hydrodynamic context using the SPH. Comput. Phys.
+Commun. 180, 861-872.
+
+Fourtakas, G., Dominguez, J. M., Vacondio, R., & Rogers, B. D. (2019). Local
+uniform stencil (LUST) boundary condition for arbitrary 3-D boundaries in
+parallel smoothed particle hydrodynamics (SPH) models. Comput. Fluids 190,
+346-361.
+
+Morris, J. P., Fox, P. J., & Zhu, Y. (1997). Modeling low Reynolds number
+incompressible flows using SPH. J. Comput. Phys. 136, 214-226.
+"""
+import math
+
+from numba import njit, prange
+
+from ..grids.column_grid import column_run, home_column
+from ..grids.terrain import ground_height_normal, wall_distances
+from .boundary import wall_functions
+from .kernels import wendland_f, wendland_w
+
+
+@njit(cache=True, inline="always")
+def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
+    """Normal part of the wall acceleration, and the tangential factor."""
+    return -2.0 * pressure_over_rho * a_fun + b_fun * g_dot_n, t_fun
+
+
+@njit(parallel=True, cache=True)
+def interaction_rates(
+    x, y, z, vx, vy, vz, density, pressure, viscosity,
+    mass, h, sound_speed, rest_density, gravity, delta, relaxation,
+    col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
+    ground, kind, tx0, ty0, tdx, tdy, wall_table,
+    accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
+):
+    """Accelerations, density rates and kernel mean velocities (see module).
+
+    All particle arrays are in the column grid's sorted order; the outputs
+    are overwritten.
+    """
+    n = x.shape[0]
+    support2 = 4.0 * h * h
+    eta2 = 0.01 * h * h
+    stiffness = sound_speed * sound_speed
+    diffusion = 2.0 * delta * h * sound_speed
+    w_self = wendland_w(0.0, h)
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        zi = z[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        vzi = vz[i]
+        rhoi = density[i]
+        p_term = pressure[i] / (rhoi * rhoi)
+        mui = viscosity[i]
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        drho = 0.0
+        vol_i = mass / rhoi
+        sw = vol_i * w_self
+        swx = sw * vxi
+        swy = sw * vyi
+        swz = sw * vzi
+        cx, cy = home_column(xi, yi, col_x0, col_y0, cell_size)
+        for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                start, stop = column_run(jy * ncx + jx, zi, cell_size, base,
+                                         column_start, cell_start)
+                for j in range(start, stop):
+                    if j == i:
+                        continue
+                    dx = xi - x[j]
+                    dy = yi - y[j]
+                    dz = zi - z[j]
+                    r2 = dx * dx + dy * dy + dz * dz
+                    if r2 >= support2:
+                        continue
+                    r = math.sqrt(r2)
+                    f = wendland_f(r, h)
+                    rhoj = density[j]
+                    pf = mass * (p_term + pressure[j] / (rhoj * rhoj)) * f
+                    ax -= pf * dx
+                    ay -= pf * dy
+                    az -= pf * dz
+                    dvx = vxi - vx[j]
+                    dvy = vyi - vy[j]
+                    dvz = vzi - vz[j]
+                    drho += mass * (dvx * dx + dvy * dy + dvz * dz) * f
+                    vol_j = mass / rhoj
+                    hydro = rest_density * gravity * dz / stiffness
+                    drho -= diffusion * vol_j * (rhoj - rhoi - hydro) * f
+                    if relaxation:
+                        w = vol_j * wendland_w(r, h)
+                        sw += w
+                        swx += w * vx[j]
+                        swy += w * vy[j]
+                        swz += w * vz[j]
+                    else:
+                        vf = (mass * (mui + viscosity[j]) / (rhoi * rhoj)
+                              * f * r2 / (r2 + eta2))
+                        ax += vf * dvx
+                        ay += vf * dvy
+                        az += vf * dvz
+
+        # the ground below: a plane through the bilinear surface
+        zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,
+                                                 ty0, tdx, tdy)
+        d = (zi - zg) * gnz
+        fa, fb, ft = wall_functions(d, h, wall_table)
+        if fa != 0.0:
+            g_dot_n = -gravity * gnz
+            normal, tang = _plane_acceleration(pressure[i] / rhoi, g_dot_n,
+                                               fa, fb, ft)
+            # tangential part of gravity: g - (g.n) n
+            ax += normal * gnx + tang * (-g_dot_n * gnx)
+            ay += normal * gny + tang * (-g_dot_n * gny)
+            az += normal * gnz + tang * (-gravity - g_dot_n * gnz)
+            drho += rhoi * (vxi * gnx + vyi * gny + vzi * gnz) * fa
+        # vertical wall faces of closed nodes, normals into the lava
+        dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
+        for k in range(4):
+            dk = dw if k == 0 else (de if k == 1 else (ds if k == 2 else dn))
+            fa, fb, ft = wall_functions(dk, h, wall_table)
+            if fa == 0.0:
+                continue
+            sign = 1.0 if (k == 0 or k == 2) else -1.0
+            normal, tang = _plane_acceleration(pressure[i] / rhoi, 0.0, fa, fb, ft)
+            az += tang * (-gravity)
+            if k < 2:
+                ax += normal * sign
+                drho += rhoi * vxi * sign * fa
+            else:
+                ay += normal * sign
+                drho += rhoi * vyi * sign * fa
+
+        accel_x[i] = ax
+        accel_y[i] = ay
+        accel_z[i] = az - gravity
+        density_rate[i] = drho
+        if relaxation:
+            mean_vx[i] = swx / sw
+            mean_vy[i] = swy / sw
+            mean_vz[i] = swz / sw

@@ -1,0 +1,180 @@
+"""Time integration and step-size control.
+
+Symplectic (semi-implicit) Euler: velocities first, then positions with the
+new velocities, then densities. Two stiff terms are integrated exactly
+instead of explicitly, so that they never limit the step:
+
+- the seed's relaxation viscosity, ``dv/dt = alpha (<v> - v)``:
+  ``v += (1 - exp(-alpha dt)) (<v> - v)``;
+- the viscous drag of the ground and walls on the tangential velocity,
+  ``dv_t/dt = -K v_t`` with ``K = -(2 mu / rho) A(d) / (d + slip_length)``
+  (:mod:`.boundary`): ``v_t /= 1 + K dt``. The distance is floored at half a
+  particle spacing, where the first layer of particles rests on a plane.
+
+Then collisions (seed section 3.1): a particle that would end below the
+ground is put back on it and loses its inward normal velocity; one that
+would enter a wall cell is stopped at the wall face. A particle whose
+nearest node is an open boundary node is flagged as exited.
+
+The step (Monaghan 1992; Morris et al. 1997) is the smallest of
+``0.25 h / (c + |v|max)`` (sound), ``0.25 sqrt(h / |a|max)`` (force) and
+``0.125 h^2 / nu_max`` (viscous diffusion; laminar viscosity only).
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..grids.terrain import (EXIT, WALL, ground_height_normal, nearest_node,
+                             wall_distances)
+from .boundary import wall_functions
+
+COURANT_NUMBER = 0.25
+FORCE_NUMBER = 0.25
+VISCOUS_NUMBER = 0.125
+
+
+@njit(cache=True)
+def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
+                rest_density):
+    """``(|v|max, |a|max, (mu/rho)max, |rho/rho0 - 1|max, all finite)``."""
+    v2 = 0.0
+    a2 = 0.0
+    nu = 0.0
+    drho = 0.0
+    finite = True
+    for i in range(vx.shape[0]):
+        vi = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]
+        ai = accel_x[i] * accel_x[i] + accel_y[i] * accel_y[i] + accel_z[i] * accel_z[i]
+        if not (math.isfinite(vi) and math.isfinite(ai) and math.isfinite(density[i])):
+            finite = False
+            continue
+        v2 = max(v2, vi)
+        a2 = max(a2, ai)
+        nu = max(nu, viscosity[i] / density[i])
+        drho = max(drho, abs(density[i] / rest_density - 1.0))
+    return math.sqrt(v2), math.sqrt(a2), nu, drho, finite
+
+
+def stable_step(h, sound_speed, v_max, a_max, nu_max):
+    """The largest step the explicit conditions allow, and which one binds.
+
+    Examples
+    --------
+    >>> from landlab_lava.sph.integrate import stable_step
+    >>> stable_step(1.0, 10.0, 0.0, 0.0, 0.0)
+    (0.025, 'sound')
+    >>> stable_step(1.0, 10.0, 0.0, 0.0, 100.0)
+    (0.00125, 'viscous')
+    """
+    limits = {"sound": COURANT_NUMBER * h / (sound_speed + v_max)}
+    if a_max > 0.0:
+        limits["force"] = FORCE_NUMBER * math.sqrt(h / a_max)
+    if nu_max > 0.0:
+        limits["viscous"] = VISCOUS_NUMBER * h * h / nu_max
+    name = min(limits, key=limits.get)
+    return limits[name], name
+
+
+@njit(cache=True, inline="always")
+def _drag(vx, vy, vz, nx, ny, nz, coefficient, dt):
+    vn = vx * nx + vy * ny + vz * nz
+    keep = 1.0 / (1.0 + coefficient * dt)
+    return (vn * nx + (vx - vn * nx) * keep,
+            vn * ny + (vy - vn * ny) * keep,
+            vn * nz + (vz - vn * nz) * keep)
+
+
+@njit(parallel=True, cache=True)
+def integrate(
+    dt, x, y, z, vx, vy, vz, density,
+    accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
+    relaxation_rate, viscosity, relaxation, h, spacing, slip_length,
+    ground, kind, tx0, ty0, tdx, tdy, wall_table, exited,
+):
+    """Advance the particles by ``dt`` in place (see module); set ``exited``."""
+    n = x.shape[0]
+    ny_nodes, nx_nodes = kind.shape
+    d_floor = 0.5 * spacing
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        zi = z[i]
+        ux = vx[i] + dt * accel_x[i]
+        uy = vy[i] + dt * accel_y[i]
+        uz = vz[i] + dt * accel_z[i]
+        if relaxation:
+            f = 1.0 - math.exp(-relaxation_rate[i] * dt)
+            ux += f * (mean_vx[i] - vx[i])
+            uy += f * (mean_vy[i] - vy[i])
+            uz += f * (mean_vz[i] - vz[i])
+        drag_scale = 2.0 * viscosity[i] / density[i]
+        zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,
+                                                 ty0, tdx, tdy)
+        d = (zi - zg) * gnz
+        fa = wall_functions(d, h, wall_table)[0]
+        if fa != 0.0:
+            coefficient = -drag_scale * fa / (max(d, d_floor) + slip_length)
+            ux, uy, uz = _drag(ux, uy, uz, gnx, gny, gnz, coefficient, dt)
+        dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
+        for k in range(4):
+            dk = dw if k == 0 else (de if k == 1 else (ds if k == 2 else dn))
+            fa = wall_functions(dk, h, wall_table)[0]
+            if fa == 0.0:
+                continue
+            coefficient = -drag_scale * fa / (max(dk, d_floor) + slip_length)
+            if k < 2:
+                ux, uy, uz = _drag(ux, uy, uz, 1.0, 0.0, 0.0, coefficient, dt)
+            else:
+                ux, uy, uz = _drag(ux, uy, uz, 0.0, 1.0, 0.0, coefficient, dt)
+
+        xn = xi + dt * ux
+        yn = yi + dt * uy
+        zn = zi + dt * uz
+
+        # walls: stop at the face of a closed node's cell
+        r_old, c_old = nearest_node(xi, yi, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
+        r_new, c_new = nearest_node(xn, yn, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
+        if r_new >= 0 and r_old >= 0 and kind[r_new, c_new] == WALL:
+            if c_new != c_old and kind[r_old, c_new] == WALL:
+                step = 1 if c_new > c_old else -1
+                xn = tx0 + (c_old + 0.5 * step) * tdx - step * 1e-6 * tdx
+                ux = 0.0
+            if r_new != r_old and kind[r_new, c_old] == WALL:
+                step = 1 if r_new > r_old else -1
+                yn = ty0 + (r_old + 0.5 * step) * tdy - step * 1e-6 * tdy
+                uy = 0.0
+            r_new, c_new = nearest_node(xn, yn, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
+            if kind[r_new, c_new] == WALL:  # a diagonal corner: stay put
+                xn = xi
+                yn = yi
+                ux = 0.0
+                uy = 0.0
+
+        # ground: never below it
+        zg, gnx, gny, gnz = ground_height_normal(xn, yn, ground, kind, tx0,
+                                                 ty0, tdx, tdy)
+        if zn < zg:
+            zn = zg
+            vn = ux * gnx + uy * gny + uz * gnz
+            if vn < 0.0:
+                ux -= vn * gnx
+                uy -= vn * gny
+                uz -= vn * gnz
+
+        x[i] = xn
+        y[i] = yn
+        z[i] = zn
+        vx[i] = ux
+        vy[i] = uy
+        vz[i] = uz
+        density[i] += dt * density_rate[i]
+        r_new, c_new = nearest_node(xn, yn, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
+        exited[i] = r_new < 0 or kind[r_new, c_new] == EXIT
+
+
+def empty_like_state(n):
+    """Scratch arrays for one step (accelerations, rates, means)."""
+    return {name: np.zeros(n) for name in (
+        "accel_x", "accel_y", "accel_z", "density_rate", "mean_vx",
+        "mean_vy", "mean_vz")}

@@ -1,0 +1,214 @@
+"""One step of the explicit weakly compressible scheme (``method="wcsph"``),
+composed from the terms of :mod:`.forces`, :mod:`.boundary` and
+:mod:`.integrate`, and the loop that lands exactly on a requested time.
+
+Each step (seed section 3.3):
+
+1. vents emit the whole particles they owe (:mod:`.sources`);
+2. the column grid is rebuilt and the particle arrays are reordered in its
+   order (:mod:`landlab_lava.grids.column_grid`);
+3. the state equation ``P = k (rho - rho0)``, ``k = c^2``, and the
+   rheology's viscosity (or relaxation rate) give per-particle pressure and
+   viscosity;
+4. one interaction pass gives accelerations and density rates;
+5. the step is the smallest explicit limit, cut to land on the target time;
+6. symplectic Euler with exact stiff terms and collisions advances the
+   particles; particles that reached an open edge leave and are counted.
+"""
+import math
+import time as _time
+
+import numpy as np
+
+from ..errors import LavaFlowInstabilityError
+from ..grids.column_grid import ColumnGrid
+from .boundary import WALL_TABLE
+from .forces import interaction_rates
+from .integrate import integrate, stable_step, step_limits
+from .kernels import SMOOTHING_RATIO, kernel_second_moment
+from .particles import Particles
+from .sources import VentEmitter
+
+#: Density deviation that stops a run: weakly compressible SPH assumes ~1 %.
+MAX_DENSITY_ERROR = 0.1
+#: Default density-diffusion coefficient of delta-SPH.
+DELTA = 0.1
+
+
+class WCSPHSolver:
+    """The seed's explicit SPH scheme on a :class:`~landlab_lava.grids.terrain.Terrain`.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        Ground, walls and exits.
+    spacing : float
+        Particle spacing (m); smoothing length ``h = 1.2 spacing``.
+    rest_density : float
+        Lava density at rest (kg/m3).
+    rheology : landlab_lava.rheology.Rheology
+        ``kind == "viscous"`` laws drive the Morris laminar operator;
+        ``kind == "relaxation"`` (Stora1999) the seed's relaxation term.
+    sound_speed : float
+        Numerical speed of sound ``c`` (m/s); stiffness ``k = c^2``.
+    vents : sequence of Vent
+    gravity : float
+        m/s2, along -z.
+    slip_length : float
+        Navier slip length of the ground and walls (m); 0 is no-slip.
+    """
+
+    def __init__(self, terrain, spacing, rest_density, rheology, sound_speed,
+                 vents=(), gravity=9.81, slip_length=0.0, delta=DELTA):
+        self.terrain = terrain
+        self.spacing = float(spacing)
+        self.h = SMOOTHING_RATIO * self.spacing
+        self.rest_density = float(rest_density)
+        self.mass = self.rest_density * self.spacing**3
+        self.rheology = rheology
+        self.relaxation = rheology.kind == "relaxation"
+        if self.relaxation:
+            if rheology.second_moment is None:
+                rheology.second_moment = kernel_second_moment(self.h)
+            rheology.density = self.rest_density
+        self.sound_speed = float(sound_speed)
+        self.gravity = float(gravity)
+        self.slip_length = float(slip_length)
+        self.delta = float(delta)
+        self.particles = Particles()
+        xmin, _, ymin, _ = terrain.extent
+        self.column_grid = ColumnGrid(2.0 * self.h, anchor=(xmin, ymin))
+        self.emitters = [VentEmitter(v, self.spacing, terrain.heights) for v in vents]
+        self.time = 0.0
+        self.steps = 0
+        self.particle_steps = 0
+        self.last_dt = math.nan
+        self.last_limit = ""
+        self.added_count = 0
+        self.lost_count = 0
+        self.wall_time = 0.0
+
+    @property
+    def particle_volume(self):
+        """Volume one particle stands for (m3)."""
+        return self.spacing**3
+
+    def hydrostatic_density(self, depth):
+        """Density of resting lava at ``depth`` below a free surface."""
+        return self.rest_density * (1.0 + self.gravity * np.asarray(depth)
+                                    / self.sound_speed**2)
+
+    def add_particles(self, x, y, z, temperature, depth=0.0):
+        """Add resting particles, compressed hydrostatically for ``depth``."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        self.particles.append(x=x, y=y, z=z, temperature=temperature,
+                              density=self.hydrostatic_density(depth))
+        self.added_count += x.shape[0]
+
+    def _emit(self):
+        p = self.particles
+        for emitter in self.emitters:
+            owed = emitter.owed
+            if owed > 0:
+                xyz = emitter.place(owed, p.x, p.y, p.z)
+                p.append(x=xyz[:, 0], y=xyz[:, 1], z=xyz[:, 2],
+                         density=self.rest_density,
+                         temperature=emitter.vent.temperature)
+
+    def _material(self, temperature):
+        """Per-particle viscosity (Pa s) and relaxation rate (1/s)."""
+        rh = self.rheology
+        if self.relaxation:
+            return rh.viscosity(temperature), rh.relaxation_rate(temperature)
+        return np.asarray(rh.viscosity(temperature), dtype=float), np.zeros(0)
+
+    def step(self, dt_max):
+        """One step of at most ``dt_max`` seconds; returns the step taken."""
+        self._emit()
+        p = self.particles
+        n = p.n
+        if n:
+            order = self.column_grid.build(p.x, p.y, p.z)
+            p.reorder(order)
+        grid = self.column_grid
+        terrain = self.terrain.arrays()
+        density = p.density
+        pressure = self.sound_speed**2 * (density - self.rest_density)
+        viscosity, relaxation_rate = self._material(p.temperature)
+        viscosity = np.broadcast_to(viscosity, (n,)).astype(float, copy=False)
+        if viscosity.shape != (n,):
+            viscosity = np.full(n, float(viscosity))
+        ax = np.empty(n)
+        ay = np.empty(n)
+        az = np.empty(n)
+        drho = np.empty(n)
+        mvx = np.empty(n)
+        mvy = np.empty(n)
+        mvz = np.empty(n)
+        if n:
+            interaction_rates(
+                p.x, p.y, p.z, p.vx, p.vy, p.vz, density, pressure, viscosity,
+                self.mass, self.h, self.sound_speed, self.rest_density,
+                self.gravity, self.delta, self.relaxation, *grid.arrays(),
+                *terrain, WALL_TABLE, ax, ay, az, drho, mvx, mvy, mvz)
+        v_max, a_max, nu_max, density_error, finite = step_limits(
+            p.vx, p.vy, p.vz, ax, ay, az, viscosity, density, self.rest_density)
+        if self.relaxation:
+            nu_max = 0.0  # integrated exactly
+        dt, limit = stable_step(self.h, self.sound_speed, v_max, a_max, nu_max)
+        if not finite:
+            raise LavaFlowInstabilityError(
+                "non-finite state", self.steps, self.time,
+                "a particle's position, velocity or density is NaN or infinite")
+        if density_error > MAX_DENSITY_ERROR:
+            raise LavaFlowInstabilityError(
+                "density error", self.steps, self.time,
+                f"|rho/rho0 - 1| reached {density_error:.3g} > {MAX_DENSITY_ERROR}: "
+                "raise sound_speed (the lava is thicker or faster than it allows)")
+        if dt >= dt_max * (1.0 - 1e-12):
+            dt = dt_max
+        elif dt > 0.5 * dt_max:
+            dt = 0.5 * dt_max  # two even steps rather than a sliver
+        if n:
+            exited = np.zeros(n, dtype=bool)
+            integrate(
+                dt, p.x, p.y, p.z, p.vx, p.vy, p.vz, density, ax, ay, az, drho,
+                mvx, mvy, mvz, relaxation_rate, viscosity, self.relaxation,
+                self.h, self.spacing, self.slip_length, *terrain, WALL_TABLE,
+                exited)
+            n_exited = int(exited.sum())
+            if n_exited:
+                p.remove(exited)
+                self.lost_count += n_exited
+        for emitter in self.emitters:
+            emitter.erupt(self.time, self.time + dt)
+        self.time += dt
+        self.steps += 1
+        self.particle_steps += n
+        self.last_dt = dt
+        self.last_limit = limit
+        return dt
+
+    def advance(self, duration, progress=None):
+        """Advance exactly ``duration`` simulated seconds."""
+        t_end = self.time + duration
+        start = _time.perf_counter()
+        try:
+            while t_end - self.time > 1e-12 * max(1.0, abs(t_end)):
+                self.step(t_end - self.time)
+                if progress is not None:
+                    progress(self)
+            self.time = t_end
+            self._emit()
+        finally:
+            self.wall_time += _time.perf_counter() - start
+
+    @property
+    def erupted_volume(self):
+        """Volume the vents have erupted (m3)."""
+        return sum(e.erupted_volume for e in self.emitters)
+
+    @property
+    def emitted_count(self):
+        """Particles the vents have emitted."""
+        return sum(e.emitted for e in self.emitters)

@@ -1,0 +1,286 @@
+"""Tests of the command line and of the output writers it uses."""
+
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+from landlab import RasterModelGrid
+
+from landlab_lava import cli
+from landlab_lava.io import maps
+from landlab_lava.io.maps import plot_lava_map, write_fields_netcdf
+from landlab_lava.scenes import synthetic_volcano
+
+
+def _lava_grid():
+    grid, (vx, vy) = synthetic_volcano(shape=(31, 41), spacing=20.0)
+    r = np.hypot(grid.x_of_node - vx, grid.y_of_node - vy)
+    grid.add_field("lava__thickness", np.clip(3.0 - r / 50.0, 0.0, None), at="node")
+    arrival = np.where(r < 100.0, r, np.nan)
+    grid.add_field("lava__arrival_time", arrival, at="node", units="s")
+    return grid
+
+
+def test_write_fields_netcdf_round_trip(tmp_path):
+    grid = _lava_grid()
+    names = ["topographic__elevation", "lava__thickness", "lava__arrival_time"]
+    info = {"lava__thickness": {"units": "m", "doc": "Lava above the ground"}}
+    path = write_fields_netcdf(grid, tmp_path / "out.nc", names, attrs=info)
+    assert path == tmp_path / "out.nc"
+    with xr.open_dataset(path) as ds:
+        assert set(ds.data_vars) == set(names)
+        for name in names:
+            assert ds[name].dims == ("y", "x")
+            np.testing.assert_array_equal(
+                ds[name].values, grid.at_node[name].reshape(grid.shape)
+            )
+            assert ds[name].attrs["units"]
+            assert ds[name].attrs["long_name"]
+        assert ds["lava__thickness"].attrs["units"] == "m"
+        assert ds["lava__thickness"].attrs["long_name"] == "Lava above the ground"
+        assert ds["lava__arrival_time"].attrs["units"] == "s"  # from the grid
+        assert ds["topographic__elevation"].attrs["long_name"] == (
+            "Land surface topographic elevation"
+        )
+        np.testing.assert_array_equal(ds["x"].values, np.arange(41) * 20.0)
+        np.testing.assert_array_equal(ds["y"].values, np.arange(31) * 20.0)
+        assert ds["x"].attrs["units"] == "m" and ds["y"].attrs["units"] == "m"
+
+
+def test_write_fields_netcdf_takes_a_component_info(tmp_path):
+    info = {
+        "lava__thickness": {
+            "dtype": float, "intent": "out", "optional": False, "units": "m",
+            "mapping": "node", "doc": "Lava above the ground at the node",
+        }
+    }
+    grid = _lava_grid()
+    path = write_fields_netcdf(grid, tmp_path / "c.nc", ["lava__thickness"], info)
+    with xr.open_dataset(path) as ds:
+        assert ds["lava__thickness"].attrs == {
+            "units": "m", "long_name": "Lava above the ground at the node",
+        }
+
+
+def test_write_fields_netcdf_leaves_no_stray_file(tmp_path):
+    grid = _lava_grid()
+    target = tmp_path / "safe.nc"
+    write_fields_netcdf(grid, target, ["lava__thickness"])
+    write_fields_netcdf(grid, target, ["lava__thickness"])  # replaces it
+    assert sorted(os.listdir(tmp_path)) == ["safe.nc"]
+
+
+def test_failed_write_keeps_the_old_file_and_leaves_no_stray_file(tmp_path, monkeypatch):
+    grid = _lava_grid()
+    target = tmp_path / "safe.nc"
+    write_fields_netcdf(grid, target, ["lava__thickness"])
+    before = target.read_bytes()
+
+    def broken(self, path, *args, **kwargs):
+        with open(path, "wb") as stream:
+            stream.write(b"partial")
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        write_fields_netcdf(grid, target, ["topographic__elevation"])
+    assert sorted(os.listdir(tmp_path)) == ["safe.nc"]
+    assert target.read_bytes() == before
+
+
+def test_write_fields_netcdf_validation(tmp_path):
+    grid = _lava_grid()
+    with pytest.raises(ValueError, match="no_such_field"):
+        write_fields_netcdf(grid, tmp_path / "x.nc", ["no_such_field"])
+    with pytest.raises(ValueError, match="names"):
+        write_fields_netcdf(grid, tmp_path / "x.nc", [])
+    assert os.listdir(tmp_path) == []
+
+
+def test_plot_lava_map_writes_png(tmp_path):
+    grid = _lava_grid()
+    path = tmp_path / "map.png"
+    ax = plot_lava_map(grid, path=path, title="test map")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(os.listdir(tmp_path)) == ["map.png"]
+    assert ax.get_title() == "test map"
+    assert ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    labels = [a.get_ylabel() for a in ax.figure.axes if a is not ax]
+    assert labels == ["lava__thickness (m)"]
+    lava_image = ax.get_images()[-1]
+    data = lava_image.get_array()
+    assert np.ma.is_masked(data)
+    assert np.all(data.mask == ~(grid.at_node["lava__thickness"].reshape(grid.shape) > 0))
+
+
+def test_plot_lava_map_without_lava_and_bad_field(tmp_path):
+    grid = RasterModelGrid((5, 6), xy_spacing=2.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    grid.add_zeros("lava__thickness", at="node")
+    plot_lava_map(grid, path=tmp_path / "empty.png")
+    assert (tmp_path / "empty.png").exists()
+    with pytest.raises(ValueError, match="lava__max_thickness"):
+        plot_lava_map(grid, field="lava__max_thickness")
+
+
+def test_maps_does_not_import_pyplot():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, landlab_lava.io.maps as m, landlab_lava.cli;"
+        "print('matplotlib.pyplot' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    assert maps.FIELD_ATTRS["lava__thickness"]["units"] == "m"
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["demo", "--spacing", "-1"], "spacing"),
+        (["demo", "--spacing", "abc"], "spacing"),
+        (["demo", "--duration", "0"], "duration"),
+        (["demo", "--effusion-rate", "nan"], "effusion-rate"),
+        (["nonsense"], "nonsense"),
+        ([], "COMMAND"),
+    ],
+)
+def test_bad_options_exit_non_zero_with_one_line(argv, word, capsys):
+    status = cli.main(argv)
+    assert status != 0
+    captured = capsys.readouterr()
+    assert word in captured.err
+    assert captured.err.startswith("landlab-lava: error:")
+    assert len(captured.err.strip().splitlines()) == 1
+    assert "Traceback" not in captured.err
+
+
+def test_help_exits_zero(capsys):
+    assert cli.main(["demo", "--help"]) == 0
+    assert "--effusion-rate" in capsys.readouterr().out
+
+
+def test_component_value_error_is_one_line(monkeypatch, capsys, tmp_path):
+    def refuse(args, out=None):
+        raise ValueError("particle_spacing: must be > 0, got -1.0")
+
+    monkeypatch.setattr(cli, "run_demo", refuse)
+    # The parser binds run_demo when it is built, so rebuild it after patching.
+    status = cli.main(["demo", "--output-dir", str(tmp_path)])
+    assert status != 0
+    err = capsys.readouterr().err
+    assert err == "landlab-lava: error: particle_spacing: must be > 0, got -1.0\n"
+
+
+def _solver_or_skip():
+    try:
+        from landlab_lava import LavaFlow, Vent  # noqa: F401
+        from landlab_lava.rheology import Newtonian  # noqa: F401
+    except ImportError as error:
+        pytest.skip(f"landlab_lava.LavaFlow is not importable yet (solver lands later): {error}")
+
+
+def test_demo_writes_netcdf_and_map(tmp_path, capsys):
+    _solver_or_skip()
+    out_dir = tmp_path / "demo"
+    status = cli.main(["demo", "--duration", "2", "--output-dir", str(out_dir), "--no-progress"])
+    assert status == 0
+    assert sorted(os.listdir(out_dir)) == ["demo.nc", "demo_thickness.png"]
+    with xr.open_dataset(out_dir / "demo.nc") as ds:
+        assert "topographic__elevation" in ds
+        assert "lava__thickness" in ds
+        assert ds["lava__thickness"].attrs["units"] == "m"
+    assert (out_dir / "demo_thickness.png").read_bytes()[:4] == b"\x89PNG"
+    report = capsys.readouterr().out
+    assert str(out_dir / "demo.nc") in report
+    assert "particle-steps/s" in report
+
+
+class _FakeLavaFlow:
+    """A stand-in for LavaFlow with the same face, to test the demo's plumbing."""
+
+    _info = {
+        "topographic__elevation": {
+            "dtype": float, "intent": "in", "optional": False, "units": "m",
+            "mapping": "node", "doc": "Land surface topographic elevation",
+        },
+        "lava__thickness": {
+            "dtype": float, "intent": "out", "optional": False, "units": "m",
+            "mapping": "node", "doc": "Lava above the ground at the node",
+        },
+        "lava__arrival_time": {
+            "dtype": float, "intent": "out", "optional": True, "units": "s",
+            "mapping": "node", "doc": "First time the thickness passed a threshold",
+        },
+    }
+    instances = []
+
+    def __init__(self, grid, vents, particle_spacing, density, rheology, thermal):
+        self.grid, self.vents, self.spacing = grid, vents, particle_spacing
+        self.density, self.rheology, self.thermal = density, rheology, thermal
+        self.time = 0.0
+        self.stats = {"steps": 0, "n_particles": 0}
+        grid.add_zeros("lava__thickness", at="node", clobber=True)
+        self.instances.append(self)
+
+    def run_one_step(self, dt):
+        self.time += dt
+        self.stats["steps"] += 10
+        self.stats["n_particles"] += 5
+        vent = self.vents[0]
+        r = np.hypot(self.grid.x_of_node - vent.x, self.grid.y_of_node - vent.y)
+        self.grid.at_node["lava__thickness"][r < 10.0 * self.time] = 1.0
+
+
+class _FakeVent:
+    def __init__(self, **kwargs):
+        self.__dict__.update(kwargs)
+
+
+class _FakeNewtonian:
+    def __init__(self, viscosity):
+        self.viscosity = viscosity
+
+
+def test_demo_plumbing_with_a_stand_in_solver(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cli, "_import_solver", lambda: (_FakeLavaFlow, _FakeVent, _FakeNewtonian))
+    out_dir = tmp_path / "nested" / "out"
+    status = cli.main(
+        ["demo", "--duration", "12", "--spacing", "4", "--effusion-rate", "7",
+         "--output-dir", str(out_dir)]
+    )
+    assert status == 0
+    lava = _FakeLavaFlow.instances[-1]
+    assert lava.time == pytest.approx(12.0)
+    assert lava.spacing == 4.0 and lava.thermal is False and lava.density == 2500.0
+    assert lava.vents[0].effusion_rate == 7.0
+    assert lava.vents[0].temperature == 1150.0
+    assert (lava.vents[0].x, lava.vents[0].y) == pytest.approx((600.0, 600.0))
+    assert sorted(os.listdir(out_dir)) == ["demo.nc", "demo_thickness.png"]
+    with xr.open_dataset(out_dir / "demo.nc") as ds:
+        # lava__arrival_time is in _info but not on the grid: left out.
+        assert set(ds.data_vars) == {"topographic__elevation", "lava__thickness"}
+        assert ds.attrs["time"] == pytest.approx(12.0)
+        assert float(ds["lava__thickness"].max()) == 1.0
+    captured = capsys.readouterr()
+    lines = captured.out.strip().splitlines()
+    assert lines[0] == f"wrote {out_dir / 'demo.nc'}"
+    assert lines[1] == f"wrote {out_dir / 'demo_thickness.png'}"
+    n_chunks = 3  # 12 s in chunks of at most DEMO_CHUNK = 5 s
+    assert lines[2].startswith(f"{5 * n_chunks} particles, {10 * n_chunks} steps, ")
+    assert lines[2].endswith("particle-steps/s")
+    assert "particles=" in captured.err and "steps_s=" in captured.err  # tqdm postfix
+
+
+def test_missing_solver_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    def unavailable():
+        raise cli.CLIError("the lava solver is not available (no LavaFlow)")
+
+    monkeypatch.setattr(cli, "_import_solver", unavailable)
+    assert cli.main(["demo", "--output-dir", str(tmp_path / "x")]) == 1
+    assert capsys.readouterr().err == (
+        "landlab-lava: error: the lava solver is not available (no LavaFlow)\n"
+    )
