@@ -124,16 +124,17 @@ def test_plot_lava_map_without_lava_and_bad_field(tmp_path):
         plot_lava_map(grid, field="lava__max_thickness")
 
 
-def test_maps_does_not_import_pyplot():
-    import subprocess
-    import sys
+def test_maps_uses_agg_and_leaves_pyplot_alone(tmp_path):
+    import matplotlib
+    import matplotlib.pyplot as plt  # landlab imports it anyway
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    code = (
-        "import sys, landlab_lava.io.maps as m, landlab_lava.cli;"
-        "print('matplotlib.pyplot' in sys.modules)"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    backend = matplotlib.get_backend()
+    figures = plt.get_fignums()
+    ax = plot_lava_map(_lava_grid(), path=tmp_path / "agg.png")
+    assert isinstance(ax.figure.canvas, FigureCanvasAgg)
+    assert plt.get_fignums() == figures  # no pyplot figure left open
+    assert matplotlib.get_backend() == backend
     assert maps.FIELD_ATTRS["lava__thickness"]["units"] == "m"
 
 

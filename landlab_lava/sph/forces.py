@@ -14,6 +14,11 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
   ``drho_i += -2 delta h c sum_j V_j (rho_j - rho_i - rho0 g (z_i - z_j) / k) F``,
   which removes the checkerboard pressure noise of weakly compressible SPH
   without disturbing a resting, hydrostatically compressed pool;
+- **artificial viscosity** (Monaghan 1992), on approaching pairs only:
+  ``a_i -= sum_j m Pi_ij F x_ij`` with ``Pi_ij = -alpha h c (v_ij . x_ij) /
+  (rho_ij (r^2 + 0.01 h^2))``; it damps the sound waves of the weakly
+  compressible model (an added kinematic viscosity of about
+  ``alpha h c / 10``), which nearly inviscid flows need to stay stable;
 - **laminar viscosity** (Morris et al. 1997), for viscous rheologies:
   ``a_i += sum_j m (mu_i + mu_j) / (rho_i rho_j) F r^2 / (r^2 + 0.01 h^2) v_ij``;
 - **kernel mean velocity**, for the seed's relaxation viscosity
@@ -21,7 +26,11 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
   sum_j V_j W_ij`` (self included, Shepard-normalised so that a free surface
   is not dragged toward rest);
 
-then the ground and wall terms of :mod:`.boundary` and gravity.
+then the ground and wall pressure terms of :mod:`.boundary` and gravity.
+The wall's density rate ``rho_i (v_i . n) A`` is added by the integrator
+with the *new* velocity, which makes the particle-wall "spring" symplectic
+(with the old velocity a lone particle on the ground gains energy every
+bounce).
 
 References
 ----------
@@ -56,8 +65,8 @@ def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
 @njit(parallel=True, cache=True)
 def interaction_rates(
     x, y, z, vx, vy, vz, density, pressure, viscosity,
-    mass, h, sound_speed, rest_density, gravity, delta, relaxation,
-    col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
+    mass, h, sound_speed, rest_density, gravity, delta, artificial_viscosity,
+    relaxation, col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
     ground, kind, tx0, ty0, tdx, tdy, wall_table,
     accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
 ):
@@ -119,6 +128,13 @@ def interaction_rates(
                     vol_j = mass / rhoj
                     hydro = rest_density * gravity * dz / stiffness
                     drho -= diffusion * vol_j * (rhoj - rhoi - hydro) * f
+                    vdotx = dvx * dx + dvy * dy + dvz * dz
+                    if vdotx < 0.0:
+                        pi_ij = (-artificial_viscosity * h * sound_speed * vdotx
+                                 / (0.5 * (rhoi + rhoj) * (r2 + eta2)))
+                        ax -= mass * pi_ij * f * dx
+                        ay -= mass * pi_ij * f * dy
+                        az -= mass * pi_ij * f * dz
                     if relaxation:
                         w = vol_j * wendland_w(r, h)
                         sw += w
@@ -145,7 +161,6 @@ def interaction_rates(
             ax += normal * gnx + tang * (-g_dot_n * gnx)
             ay += normal * gny + tang * (-g_dot_n * gny)
             az += normal * gnz + tang * (-gravity - g_dot_n * gnz)
-            drho += rhoi * (vxi * gnx + vyi * gny + vzi * gnz) * fa
         # vertical wall faces of closed nodes, normals into the lava
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
@@ -158,10 +173,8 @@ def interaction_rates(
             az += tang * (-gravity)
             if k < 2:
                 ax += normal * sign
-                drho += rhoi * vxi * sign * fa
             else:
                 ay += normal * sign
-                drho += rhoi * vyi * sign * fa
 
         accel_x[i] = ax
         accel_y[i] = ay

@@ -6,10 +6,14 @@ instead of explicitly, so that they never limit the step:
 
 - the seed's relaxation viscosity, ``dv/dt = alpha (<v> - v)``:
   ``v += (1 - exp(-alpha dt)) (<v> - v)``;
-- the viscous drag of the ground and walls on the tangential velocity,
-  ``dv_t/dt = -K v_t`` with ``K = -(2 mu / rho) A(d) / (d + slip_length)``
-  (:mod:`.boundary`): ``v_t /= 1 + K dt``. The distance is floored at half a
-  particle spacing, where the first layer of particles rests on a plane.
+- the viscous drag of the ground and walls, ``dv/dt = -K v`` with
+  ``K = -(2 mu / rho) A(d) / (d + slip_length)`` on the tangential velocity
+  and ``slip_length = 0`` on the normal one (the wall is impermeable
+  whatever its slip) (:mod:`.boundary`): ``v /= 1 + K dt``. The distance is
+  floored at half a particle spacing, where the first layer of particles
+  rests on a plane.
+
+The wall's density rate ``rho (v . n) A`` uses the new velocity.
 
 Then collisions (seed section 3.1): a particle that would end below the
 ground is put back on it and loses its inward normal velocity; one that
@@ -37,7 +41,7 @@ VISCOUS_NUMBER = 0.125
 @njit(cache=True)
 def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
                 rest_density):
-    """``(|v|max, |a|max, (mu/rho)max, |rho/rho0 - 1|max, all finite)``."""
+    """``(|v|max, |a|max, (mu/rho)max, max(rho/rho0 - 1), all finite)``."""
     v2 = 0.0
     a2 = 0.0
     nu = 0.0
@@ -52,7 +56,7 @@ def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
         v2 = max(v2, vi)
         a2 = max(a2, ai)
         nu = max(nu, viscosity[i] / density[i])
-        drho = max(drho, abs(density[i] / rest_density - 1.0))
+        drho = max(drho, density[i] / rest_density - 1.0)
     return math.sqrt(v2), math.sqrt(a2), nu, drho, finite
 
 
@@ -77,12 +81,13 @@ def stable_step(h, sound_speed, v_max, a_max, nu_max):
 
 
 @njit(cache=True, inline="always")
-def _drag(vx, vy, vz, nx, ny, nz, coefficient, dt):
+def _drag(vx, vy, vz, nx, ny, nz, normal_coefficient, tangential_coefficient, dt):
     vn = vx * nx + vy * ny + vz * nz
-    keep = 1.0 / (1.0 + coefficient * dt)
-    return (vn * nx + (vx - vn * nx) * keep,
-            vn * ny + (vy - vn * ny) * keep,
-            vn * nz + (vz - vn * nz) * keep)
+    keep_n = 1.0 / (1.0 + normal_coefficient * dt)
+    keep_t = 1.0 / (1.0 + tangential_coefficient * dt)
+    return (vn * nx * keep_n + (vx - vn * nx) * keep_t,
+            vn * ny * keep_n + (vy - vn * ny) * keep_t,
+            vn * nz * keep_n + (vz - vn * nz) * keep_t)
 
 
 @njit(parallel=True, cache=True)
@@ -109,24 +114,33 @@ def integrate(
             uy += f * (mean_vy[i] - vy[i])
             uz += f * (mean_vz[i] - vz[i])
         drag_scale = 2.0 * viscosity[i] / density[i]
+        rhoi = density[i]
+        drho = density_rate[i]
         zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,
                                                  ty0, tdx, tdy)
         d = (zi - zg) * gnz
         fa = wall_functions(d, h, wall_table)[0]
         if fa != 0.0:
-            coefficient = -drag_scale * fa / (max(d, d_floor) + slip_length)
-            ux, uy, uz = _drag(ux, uy, uz, gnx, gny, gnz, coefficient, dt)
+            dd = max(d, d_floor)
+            ux, uy, uz = _drag(ux, uy, uz, gnx, gny, gnz, -drag_scale * fa / dd,
+                               -drag_scale * fa / (dd + slip_length), dt)
+            drho += rhoi * (ux * gnx + uy * gny + uz * gnz) * fa
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
             dk = dw if k == 0 else (de if k == 1 else (ds if k == 2 else dn))
             fa = wall_functions(dk, h, wall_table)[0]
             if fa == 0.0:
                 continue
-            coefficient = -drag_scale * fa / (max(dk, d_floor) + slip_length)
+            dd = max(dk, d_floor)
+            kn = -drag_scale * fa / dd
+            kt = -drag_scale * fa / (dd + slip_length)
+            sign = 1.0 if (k == 0 or k == 2) else -1.0
             if k < 2:
-                ux, uy, uz = _drag(ux, uy, uz, 1.0, 0.0, 0.0, coefficient, dt)
+                ux, uy, uz = _drag(ux, uy, uz, 1.0, 0.0, 0.0, kn, kt, dt)
+                drho += rhoi * ux * sign * fa
             else:
-                ux, uy, uz = _drag(ux, uy, uz, 0.0, 1.0, 0.0, coefficient, dt)
+                ux, uy, uz = _drag(ux, uy, uz, 0.0, 1.0, 0.0, kn, kt, dt)
+                drho += rhoi * uy * sign * fa
 
         xn = xi + dt * ux
         yn = yi + dt * uy
@@ -168,7 +182,7 @@ def integrate(
         vx[i] = ux
         vy[i] = uy
         vz[i] = uz
-        density[i] += dt * density_rate[i]
+        density[i] = rhoi + dt * drho
         r_new, c_new = nearest_node(xn, yn, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
         exited[i] = r_new < 0 or kind[r_new, c_new] == EXIT
 

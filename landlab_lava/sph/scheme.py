@@ -29,10 +29,15 @@ from .kernels import SMOOTHING_RATIO, kernel_second_moment
 from .particles import Particles
 from .sources import VentEmitter
 
-#: Density deviation that stops a run: weakly compressible SPH assumes ~1 %.
-MAX_DENSITY_ERROR = 0.1
+#: Compression ``rho / rho0 - 1`` that stops a run. Weakly compressible SPH
+#: aims at ~1 %; impacts of thin, nearly inviscid sheets reach ~v/c ~ 10 %
+#: transiently without harm; beyond 20 % the state equation is meaningless.
+#: (Expansion is harmless: pressure is clipped at zero, see ``step``.)
+MAX_COMPRESSION = 0.2
 #: Default density-diffusion coefficient of delta-SPH.
 DELTA = 0.1
+#: Default Monaghan artificial-viscosity coefficient alpha.
+ARTIFICIAL_VISCOSITY = 0.05
 
 
 class WCSPHSolver:
@@ -56,10 +61,15 @@ class WCSPHSolver:
         m/s2, along -z.
     slip_length : float
         Navier slip length of the ground and walls (m); 0 is no-slip.
+    delta : float
+        delta-SPH density diffusion coefficient.
+    artificial_viscosity : float
+        Monaghan's alpha (0 switches it off).
     """
 
     def __init__(self, terrain, spacing, rest_density, rheology, sound_speed,
-                 vents=(), gravity=9.81, slip_length=0.0, delta=DELTA):
+                 vents=(), gravity=9.81, slip_length=0.0, delta=DELTA,
+                 artificial_viscosity=ARTIFICIAL_VISCOSITY):
         self.terrain = terrain
         self.spacing = float(spacing)
         self.h = SMOOTHING_RATIO * self.spacing
@@ -75,6 +85,7 @@ class WCSPHSolver:
         self.gravity = float(gravity)
         self.slip_length = float(slip_length)
         self.delta = float(delta)
+        self.artificial_viscosity = float(artificial_viscosity)
         self.particles = Particles()
         xmin, _, ymin, _ = terrain.extent
         self.column_grid = ColumnGrid(2.0 * self.h, anchor=(xmin, ymin))
@@ -133,7 +144,10 @@ class WCSPHSolver:
         grid = self.column_grid
         terrain = self.terrain.arrays()
         density = p.density
-        pressure = self.sound_speed**2 * (density - self.rest_density)
+        # No tension: a negative pressure pulls particles into clumps (the
+        # tensile instability) and into the ground; expanded lava at a free
+        # surface or in spray just carries no pressure.
+        pressure = self.sound_speed**2 * np.maximum(density - self.rest_density, 0.0)
         viscosity, relaxation_rate = self._material(p.temperature)
         viscosity = np.broadcast_to(viscosity, (n,)).astype(float, copy=False)
         if viscosity.shape != (n,):
@@ -149,9 +163,10 @@ class WCSPHSolver:
             interaction_rates(
                 p.x, p.y, p.z, p.vx, p.vy, p.vz, density, pressure, viscosity,
                 self.mass, self.h, self.sound_speed, self.rest_density,
-                self.gravity, self.delta, self.relaxation, *grid.arrays(),
+                self.gravity, self.delta, self.artificial_viscosity,
+                self.relaxation, *grid.arrays(),
                 *terrain, WALL_TABLE, ax, ay, az, drho, mvx, mvy, mvz)
-        v_max, a_max, nu_max, density_error, finite = step_limits(
+        v_max, a_max, nu_max, compression, finite = step_limits(
             p.vx, p.vy, p.vz, ax, ay, az, viscosity, density, self.rest_density)
         if self.relaxation:
             nu_max = 0.0  # integrated exactly
@@ -160,10 +175,10 @@ class WCSPHSolver:
             raise LavaFlowInstabilityError(
                 "non-finite state", self.steps, self.time,
                 "a particle's position, velocity or density is NaN or infinite")
-        if density_error > MAX_DENSITY_ERROR:
+        if compression > MAX_COMPRESSION:
             raise LavaFlowInstabilityError(
                 "density error", self.steps, self.time,
-                f"|rho/rho0 - 1| reached {density_error:.3g} > {MAX_DENSITY_ERROR}: "
+                f"rho/rho0 - 1 reached {compression:.3g} > {MAX_COMPRESSION}: "
                 "raise sound_speed (the lava is thicker or faster than it allows)")
         if dt >= dt_max * (1.0 - 1e-12):
             dt = dt_max
