@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from landlab_lava.grids.column_grid import MAX_RUNS, ColumnGrid, candidate_runs
@@ -126,10 +126,21 @@ def cell_of_sorted(grid, xs, ys, zs):
     return column, layer, grid.column_start[column] + layer
 
 
+#: Found by hypothesis (anchored cell-border points): two particles
+#: 6.41462248928743 m apart, closer than the cell size 6.4146224892874315 m,
+#: whose columns computed by ``floor((x - x0) / s)`` differ by 2 because
+#: ``(x - x0) * (1 / s)`` rounds to 8.999999999999998 for one and 10.0 for
+#: the other, so the 3 x 3 column search never looks at the other.
+ROUNDED_BORDER = (
+    np.array([-18.873867467862294, -12.459244978574864, -76.0]),
+    np.zeros(3), np.zeros(3), 6.4146224892874315, (0.37, 0.0))
+
+
 # ------------------------------------------------------------------ hypothesis
 @settings(max_examples=60, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(clouds())
+@example(ROUNDED_BORDER)
 def test_neighbour_lists_equal_brute_force(cloud):
     x, y, z, s, anchor = cloud
     _, _, _, _, found = grid_neighbours(x, y, z, s, anchor)
@@ -173,8 +184,8 @@ def test_build_sorts_by_column_and_layer(cloud):
     assert abs(kx - round(kx)) < 1e-6 * max(1.0, abs(kx))
     assert abs(ky - round(ky)) < 1e-6 * max(1.0, abs(ky))
     tol = 1e-9 * (abs(grid.x0) + abs(grid.y0) + s)
-    assert grid.x0 <= x.min() + tol and x.max() < grid.x0 + grid.ncx * s + tol
-    assert grid.y0 <= y.min() + tol and y.max() < grid.y0 + grid.ncy * s + tol
+    assert grid.x0 <= x.min() + tol and x.max() < grid.x0 + grid.ncx * grid.cell_size + tol
+    assert grid.y0 <= y.min() + tol and y.max() < grid.y0 + grid.ncy * grid.cell_size + tol
 
     xs, ys, zs = x[order], y[order], z[order]
     column, layer, cell = cell_of_sorted(grid, xs, ys, zs)
@@ -199,22 +210,41 @@ def test_build_sorts_by_column_and_layer(cloud):
 @settings(max_examples=60, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(clouds())
-def test_number_of_cells_is_at_most_number_of_particles(cloud):
-    """Module and property docstrings: 'the number of cells is at most the
-    number of particles, whatever the relief'."""
+def test_cells_span_each_column_from_lowest_to_highest_particle(cloud):
+    """Module docstring: the cells are the layers from the lowest to the
+    highest particle of each column."""
     x, y, z, s, anchor = cloud
     grid = ColumnGrid(cell_size=s, anchor=anchor)
     grid.build(x, y, z)
-    assert grid.n_cells <= max(x.size, 1)
+    if x.size == 0:
+        assert grid.n_cells == 0
+        return
+    inv = 1.0 / grid.cell_size
+    cx = np.minimum(((x - grid.x0) * inv).astype(int), grid.ncx - 1)
+    cy = np.minimum(((y - grid.y0) * inv).astype(int), grid.ncy - 1)
+    column = cy * grid.ncx + cx
+    expected = 0
+    for c in np.unique(column):
+        zc = z[column == c]
+        expected += int((zc.max() - zc.min()) * inv) + 1
+    assert grid.n_cells == expected
 
 
 # -------------------------------------------------------------------- examples
-def test_sparse_tall_column_has_few_cells():
-    """Two particles 10 cells apart in one column occupy two cells, not 11."""
+def test_tall_column_cells_follow_its_height():
+    """Two particles 10.5 cells apart in one column span 11 layers."""
     grid = ColumnGrid(cell_size=1.0)
-    grid.build(np.zeros(2), np.zeros(2), np.array([0.0, 10.0]))
+    grid.build(np.zeros(2), np.zeros(2), np.array([0.0, 10.5]))
     assert grid.n_columns == 1
-    assert grid.n_cells <= 2
+    assert grid.n_cells == 11
+
+
+def test_neighbours_across_a_rounded_column_border():
+    x, y, z, s, anchor = ROUNDED_BORDER
+    dx = x[1] - x[0]
+    assert dx * dx < s * s  # the brute-force criterion: neighbours
+    _, _, _, _, found = grid_neighbours(x, y, z, s, anchor)
+    assert found == brute_force(x, y, z, s) == [{1}, {0}, set()]
 
 
 def test_empty_cloud():
@@ -266,7 +296,7 @@ def test_distance_is_strictly_less_than_cell_size():
 
 
 def test_docstring_example():
-    x = np.array([0.0, 0.5, 3.0]); y = np.zeros(3); z = np.zeros(3)
+    x = np.array([0.0, 0.5, 3.5]); y = np.zeros(3); z = np.zeros(3)
     grid = ColumnGrid(cell_size=1.0)
     order = grid.build(x, y, z)
     assert (grid.n_columns, grid.n_cells) == (4, 2)

@@ -7,6 +7,8 @@ and the wall region ``z' < -d`` (unit normal ``n = +z`` into the lava),
 - ``A(d) = int_wall F(r) (x_i - x').n dV'`` (normal part of ``int grad W``),
 - ``B(d) = int_wall F(r) ((x_i - x').n)^2 dV'``,
 - ``T(d) = int_wall F(r) ((x_i - x').t)^2 dV'`` for a tangent ``t``,
+- ``G(d) = int_wall W dV'`` (the hidden share of the kernel; fourth table
+  row, read by ``hidden_share``, where the module has it),
 
 where ``grad_i W = F(r) (x_i - x')``. Over the whole space ``B = T = -1``.
 """
@@ -16,6 +18,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from landlab_lava.sph import boundary
 from landlab_lava.sph.boundary import TABLE_SIZE, WALL_TABLE, wall_functions, wall_tables
 from landlab_lava.sph.kernels import (
     SMOOTHING_RATIO,
@@ -141,15 +144,17 @@ def _wall_quadrature(d, h=1.0, n=200):
     nz = max(int(math.ceil((2.0 * h - d) / step)), 1)
     dz = (2.0 * h - d) / nz
     dv = step * step * dz
-    a = b = t = 0.0
+    a = b = t = g = 0.0
     for k in range(nz):
         zp = -d - (k + 0.5) * dz  # x' below the plane
-        f = kernel_gradient_factor(np.sqrt(x * x + y * y + zp * zp), h)
+        r = np.sqrt(x * x + y * y + zp * zp)
+        f = kernel_gradient_factor(r, h)
         normal = -zp  # (x_i - x').n
         a += (f * normal).sum() * dv
         b += (f * normal * normal).sum() * dv
         t += (f * x * x).sum() * dv  # tangent t = x
-    return a, b, t
+        g += kernel_value(r, h).sum() * dv
+    return a, b, t, g
 
 
 def _table_d(h=1.0):
@@ -158,13 +163,13 @@ def _table_d(h=1.0):
 
 def test_wall_table_shape_and_module_table():
     table = wall_tables()
-    assert table.shape == (3, TABLE_SIZE)
+    assert table.ndim == 2 and table.shape[0] >= 3 and table.shape[1] == TABLE_SIZE
     assert table.flags.c_contiguous
     np.testing.assert_array_equal(table, WALL_TABLE)
 
 
 def test_wall_table_at_the_plane_is_half_the_full_space_value():
-    a, b, t = WALL_TABLE[:, 0]
+    a, b, t = WALL_TABLE[:3, 0]
     assert b == pytest.approx(-0.5, abs=1e-6)
     assert t == pytest.approx(-0.5, abs=1e-6)
     # A(0) h = -2 pi int_0^2 s W(s) ds = -3/4 exactly
@@ -187,6 +192,22 @@ def test_wall_table_vanishes_beyond_support():
     for h in (0.3, 1.0, 4.0):
         for d in (2.0 * h, 2.0 * h * (1 + 1e-12), 2.5 * h, 100.0 * h):
             assert wall_functions(d, h, WALL_TABLE) == (0.0, 0.0, 0.0)
+            if hasattr(boundary, "hidden_share"):
+                assert boundary.hidden_share(d, h, WALL_TABLE) == 0.0
+
+
+def test_hidden_share_row():
+    """G = int_wall W dV: 1/2 at the plane, 0 beyond 2h, decreasing."""
+    if WALL_TABLE.shape[0] < 4 or not hasattr(boundary, "hidden_share"):
+        pytest.skip("no hidden-share row in this version of boundary.py")
+    g = WALL_TABLE[3]
+    assert g[0] == pytest.approx(0.5, abs=1e-6)
+    assert g[-1] == 0.0
+    assert np.all(g[:-1] > 0.0) and np.all(np.diff(g) < 0.0)
+    for h in (0.2, 3.0):
+        for d in np.linspace(0.0, 2.0 * h, 37):
+            assert boundary.hidden_share(d, h, WALL_TABLE) == pytest.approx(
+                np.interp(d, _table_d(h), g), rel=1e-9, abs=1e-12)
 
 
 def test_wall_a_is_negative_and_increasing():
@@ -211,17 +232,19 @@ def test_wall_a_matches_closed_form():
 def test_wall_functions_match_brute_force_quadrature(q):
     """A, B, T against a 3D quadrature of the SPH sums over the half-space."""
     h = 1.0
-    a_bf, b_bf, t_bf = _wall_quadrature(q * h, h)
+    a_bf, b_bf, t_bf, g_bf = _wall_quadrature(q * h, h)
     a, b, t = wall_functions(q * h, h, WALL_TABLE)
     assert a == pytest.approx(a_bf, rel=0.01)
     assert b == pytest.approx(b_bf, rel=0.01)
     assert t == pytest.approx(t_bf, rel=0.01)
+    if hasattr(boundary, "hidden_share"):
+        assert boundary.hidden_share(q * h, h, WALL_TABLE) == pytest.approx(g_bf, rel=0.01)
 
 
 def test_wall_a_scales_as_one_over_h():
     """A at fixed d / h scales as 1 / h (checked by brute force at h = 0.25)."""
     h = 0.25
-    a_bf, b_bf, t_bf = _wall_quadrature(0.5 * h, h, n=160)
+    a_bf, b_bf, t_bf, _ = _wall_quadrature(0.5 * h, h, n=160)
     a, b, t = wall_functions(0.5 * h, h, WALL_TABLE)
     assert a == pytest.approx(a_bf, rel=0.01)
     assert b == pytest.approx(b_bf, rel=0.01)

@@ -33,7 +33,7 @@ def test_resting_column_in_a_box_stays_at_rest():
     s = 0.05
     height = 0.4
     grid = boxed_grid(6, 0.1)  # open cells span [0.05, 0.65] m
-    lava = LavaFlow(grid, particle_spacing=s, rheology=Newtonian(1000.0))
+    lava = LavaFlow(grid, particle_spacing=s, rheology=Newtonian(1000.0), thermal=False)
     lava.add_lava(box=((0.05, 0.65), (0.05, 0.65), height), temperature=1100.0)
     n = lava.stats["n_particles"]
     assert n == 12 * 12 * 8
@@ -51,7 +51,7 @@ def test_resting_column_in_a_box_stays_at_rest():
 
 def test_resting_pool_fields_match_particle_volume():
     grid = boxed_grid(8, 0.2)  # open cells span [0.1, 1.7] m
-    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1000.0))
+    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1000.0), thermal=False)
     lava.add_lava(box=((0.1, 1.7), (0.1, 1.7), 0.3), temperature=1100.0)
     lava.run_one_step(0.2)
     volume = lava.stats["n_particles"] * 0.1**3
@@ -72,7 +72,7 @@ def test_vent_volume_accounting_and_lost_lava():
     grid.add_field("topographic__elevation", 0.3 * (x.max() - x), at="node")
     s = 0.1
     vent = Vent(x=1.0, y=1.1, effusion_rate=0.01, temperature=1150.0, radius=0.15)
-    lava = LavaFlow(grid, vents=[vent], particle_spacing=s, rheology=Newtonian(50.0))
+    lava = LavaFlow(grid, vents=[vent], particle_spacing=s, rheology=Newtonian(50.0), thermal=False)
     lava.add_lava(x=4.9, y=1.1, radius=0.3, height=0.2, temperature=1100.0)
     for _ in range(6):
         lava.run_one_step(0.5)
@@ -94,7 +94,7 @@ def test_particles_never_end_below_the_ground():
     x, y = grid.x_of_node, grid.y_of_node
     z = grid.add_field("topographic__elevation", 0.2 * np.sin(3 * x) * np.cos(2 * y),
                        at="node")
-    lava = LavaFlow(grid, particle_spacing=0.08, rheology=Newtonian(100.0))
+    lava = LavaFlow(grid, particle_spacing=0.08, rheology=Newtonian(100.0), thermal=False)
     lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.25)
     ground = lava._terrain
     for _ in range(4):
@@ -107,7 +107,7 @@ def test_particles_never_end_below_the_ground():
 def test_run_one_step_lands_exactly_on_time():
     grid = RasterModelGrid((6, 6), xy_spacing=0.2)
     grid.add_zeros("topographic__elevation", at="node")
-    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1000.0))
+    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1000.0), thermal=False)
     lava.add_lava(x=0.5, y=0.5, radius=0.2, height=0.2)
     for _ in range(3):
         lava.run_one_step(0.0137)
@@ -117,7 +117,7 @@ def test_run_one_step_lands_exactly_on_time():
 def test_stora1999_relaxation_spreads_and_stays_bounded():
     grid = RasterModelGrid((20, 20), xy_spacing=0.1)
     grid.add_zeros("topographic__elevation", at="node")
-    lava = LavaFlow(grid, particle_spacing=0.05, rheology=Stora1999())
+    lava = LavaFlow(grid, particle_spacing=0.05, rheology=Stora1999(), thermal=False)
     lava.add_lava(x=1.0, y=1.0, radius=0.25, height=0.2, temperature=1200.0)
     r0 = np.hypot(lava.particles.x - 1.0, lava.particles.y - 1.0).max()
     lava.run_one_step(0.5)
@@ -135,7 +135,7 @@ def test_huppert_axisymmetric_viscous_spreading():
     s, nu, rho = 0.05, 0.5, 2500.0
     grid = RasterModelGrid((41, 41), xy_spacing=0.1)
     grid.add_zeros("topographic__elevation", at="node")
-    lava = LavaFlow(grid, particle_spacing=s, density=rho, rheology=Newtonian(nu * rho))
+    lava = LavaFlow(grid, particle_spacing=s, density=rho, rheology=Newtonian(nu * rho), thermal=False)
     lava.add_lava(x=2.0, y=2.0, radius=0.5, height=0.3)
     volume = lava.stats["added_volume"]
     lava.run_one_step(3.0)

@@ -17,6 +17,7 @@ from ..grids.terrain import EXIT, FLOW, WALL, Terrain
 from ..rheology import VFT, as_rheology
 from ..sph.scheme import WCSPHSolver
 from ..sph.sources import Vent
+from ..thermal import Thermal
 
 METHODS = ("wcsph",)
 
@@ -39,6 +40,20 @@ def _positive(name, value, unit, allow_zero=False):
         raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0 "
                          f"{unit}, got {value!r}")
     return value
+
+
+def _finite(name, value, unit):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a finite number ({unit}), got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number ({unit}), got {value!r}")
+    return value
+
+
+class _Namespace:
+    def __init__(self, arrays):
+        self.__dict__.update(arrays)
 
 
 class LavaFlow(Component):
@@ -70,8 +85,10 @@ class LavaFlow(Component):
     rheology : Rheology, optional
         Default ``VFT.basalt()``. With ``thermal=False`` the viscosity is
         that of each particle's (fixed) temperature.
-    thermal : bool, optional
-        Only ``False`` (isothermal) is available yet.
+    thermal : Thermal or bool, optional
+        Heat-transfer parameters; ``True`` (default) is ``Thermal()``,
+        ``False`` keeps every particle at its initial temperature (no
+        cooling, no solidification).
     method : {"wcsph"}, optional
         The seed's explicit weakly compressible scheme.
     sound_speed : float, optional
@@ -194,7 +211,7 @@ class LavaFlow(Component):
     }
 
     def __init__(self, grid, vents=(), particle_spacing=None, density=2500.0,
-                 rheology=None, thermal=False, method="wcsph", sound_speed=None,
+                 rheology=None, thermal=True, method="wcsph", sound_speed=None,
                  slip_length=0.0, update_topography=False,
                  arrival_thickness=None, gravity=9.81):
         if not isinstance(grid, RasterModelGrid):
@@ -232,10 +249,18 @@ class LavaFlow(Component):
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; "
                              f"got {method!r}")
-        if thermal not in (False, None):
-            raise ValueError("thermal must be False: heat transfer is not available yet")
-        if isinstance(vents, Vent):
+        if thermal is True:
+            thermal = Thermal()
+        elif thermal is False or thermal is None:
+            thermal = None
+        elif not isinstance(thermal, Thermal):
+            raise ValueError(f"thermal must be a Thermal, True or False; got {thermal!r}")
+        if vents is None:
+            vents = []
+        elif isinstance(vents, Vent):
             vents = [vents]
+        elif isinstance(vents, (str, bytes)) or not hasattr(vents, "__iter__"):
+            raise ValueError(f"vents must be a Vent or a sequence of Vent, got {vents!r}")
         vents = list(vents)
         for k, vent in enumerate(vents):
             if not isinstance(vent, Vent):
@@ -259,7 +284,7 @@ class LavaFlow(Component):
                 DEFAULT_THICKNESS_IN_SPACINGS * particle_spacing, gravity)
         self._solver = WCSPHSolver(
             self._terrain, particle_spacing, density, rheology, sound_speed,
-            vents=vents, gravity=gravity, slip_length=slip_length)
+            vents=vents, gravity=gravity, slip_length=slip_length, thermal=thermal)
         self._method = method
         self._update_topography = update_topography
         if arrival_thickness is None:
@@ -308,20 +333,25 @@ class LavaFlow(Component):
         core nodes.
         """
         s = self._solver.spacing
-        temperature = float(temperature)
-        if not (math.isfinite(temperature) and temperature > -273.15):
+        temperature = _finite("temperature", temperature, "degC")
+        if temperature <= -273.15:
             raise ValueError(f"temperature must be a finite number > -273.15 degC, "
                              f"got {temperature!r}")
+        xmin, xmax, ymin, ymax = self._terrain.extent
         if box is not None:
             if any(v is not None for v in (x, y, radius, height)):
                 raise ValueError("give either box or x, y, radius, height, not both")
             try:
                 (bx0, bx1), (by0, by1), height = box
-                bx0, bx1, by0, by1 = map(float, (bx0, bx1, by0, by1))
+                bx0, bx1, by0, by1 = (_finite("box", v, "m") for v in (bx0, bx1, by0, by1))
             except (TypeError, ValueError):
-                raise ValueError(f"box must be ((x0, x1), (y0, y1), height), got {box!r}")
+                raise ValueError(f"box must be ((x0, x1), (y0, y1), height) of finite "
+                                 f"numbers, got {box!r}") from None
             if not (bx1 > bx0 and by1 > by0):
                 raise ValueError(f"box must have x1 > x0 and y1 > y0, got {box!r}")
+            if bx0 < xmin or bx1 > xmax or by0 < ymin or by1 > ymax:
+                raise ValueError(f"box {box!r} reaches outside the grid "
+                                 f"([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
             height = _positive("box height", height, "m")
             px = np.arange(bx0 + 0.5 * s, bx1, s)
             py = np.arange(by0 + 0.5 * s, by1, s)
@@ -330,10 +360,13 @@ class LavaFlow(Component):
         else:
             if x is None or y is None or radius is None or height is None:
                 raise ValueError("add_lava needs x, y, radius and height, or box")
-            x = float(x)
-            y = float(y)
+            x = _finite("x", x, "m")
+            y = _finite("y", y, "m")
             radius = _positive("radius", radius, "m")
             height = _positive("height", height, "m")
+            if x - radius < xmin or x + radius > xmax or y - radius < ymin or y + radius > ymax:
+                raise ValueError(f"the cylinder at ({x}, {y}) with radius {radius} m reaches "
+                                 f"outside the grid ([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
             k = int(radius / s) + 1
             offsets = (np.arange(-k, k) + 0.5) * s
             ox, oy = (a.ravel() for a in np.meshgrid(offsets, offsets))
@@ -376,12 +409,23 @@ class LavaFlow(Component):
         fields keep the state of the last completed call.
         """
         dt = _positive("dt", dt, "s")
+        if progress is not None and not callable(progress):
+            raise ValueError(f"progress must be a callable or None, got {progress!r}")
         self._solver.advance(dt, progress=progress)
         self._update_fields()
 
+    def _all_particles(self):
+        """Liquid and solid particle arrays, concatenated."""
+        liquid = self._solver.particles
+        solid = self._solver.solid
+        if solid.n == 0:
+            return liquid.state()
+        a, b = liquid.state(), solid.state()
+        return {k: np.concatenate([a[k], b[k]]) for k in a}
+
     def _update_fields(self):
         grid = self._grid
-        p = self._solver.particles
+        p = _Namespace(self._all_particles())
         n_nodes = grid.number_of_nodes
         thickness = np.empty(n_nodes)
         solid = np.empty(n_nodes)
@@ -427,20 +471,29 @@ class LavaFlow(Component):
         return self._solver.rheology
 
     @property
+    def thermal(self):
+        """The heat-transfer parameters (``None`` if isothermal)."""
+        return self._solver.thermal
+
+    @property
     def particles(self):
-        """The particles as an :class:`xarray.Dataset` on dimension ``particle``."""
+        """The particles, liquid then solid, as an :class:`xarray.Dataset` on
+        dimension ``particle`` (coordinate: a particle's lasting identity)."""
         solver = self._solver
-        p = solver.particles
+        if solver.particles.n:
+            solver.update_surface()
+        p = _Namespace(self._all_particles())
+        n = p.x.shape[0]
         viscosity = np.broadcast_to(
-            np.asarray(solver.rheology.viscosity(p.temperature), dtype=float), (p.n,))
+            np.asarray(solver.rheology.viscosity(p.temperature), dtype=float), (n,))
         units = {"x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
                  "temperature": "degC", "density": "kg/m3"}
-        data = {name: ("particle", getattr(p, name).copy(), {"units": u})
+        data = {name: ("particle", getattr(p, name), {"units": u})
                 for name, u in units.items()}
         data["viscosity"] = ("particle", viscosity.copy(), {"units": "Pa s"})
-        data["is_surface"] = ("particle", p.is_surface.copy())
-        data["is_solid"] = ("particle", p.is_solid.copy())
-        return xr.Dataset(data, coords={"particle": p.ident.copy()},
+        data["is_surface"] = ("particle", p.is_surface)
+        data["is_solid"] = ("particle", p.is_solid)
+        return xr.Dataset(data, coords={"particle": p.ident},
                           attrs={"time": solver.time, "particle_spacing": solver.spacing})
 
     @property
@@ -449,13 +502,15 @@ class LavaFlow(Component):
         wall time (s) and what limits the step."""
         s = self._solver
         vp = s.particle_volume
-        n = s.particles.n
+        n_active = s.particles.n
         return {
             "steps": s.steps,
             "dt": s.last_dt,
             "dt_limit": s.last_limit,
-            "n_particles": n,
-            "n_active": int(n - s.particles.is_solid.sum()),
+            "n_particles": n_active + s.solid.n,
+            "n_active": n_active,
+            "n_solid": s.solid.n,
+            "n_viscosity_capped": s.n_capped,
             "particle_steps": s.particle_steps,
             "erupted_volume": s.erupted_volume,
             "emitted_volume": s.emitted_count * vp,

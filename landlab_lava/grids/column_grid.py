@@ -6,8 +6,9 @@ horizontal plane is cut into square *columns* of side ``cell_size`` (the
 kernel support radius) and each column is cut vertically into a few *layers*
 of the same height, starting at the lowest particle in that column. Only the
 vertical range the lava occupies above a point is covered, so memory is one
-base height and one offset per column, and the number of cells is at most
-the number of particles, whatever the relief.
+base height and one offset per column plus one offset per layer: the cells
+are the layers from the lowest to the highest particle of each column,
+about the particle count for lava a few layers thick, whatever the relief.
 
 Each rebuild:
 
@@ -38,9 +39,9 @@ def _build(x, y, z, cell_size, anchor_x, anchor_y):
     n = x.shape[0]
     inv = 1.0 / cell_size
     if n == 0:
-        empty_i = np.zeros(1, dtype=np.int64)
-        return (anchor_x, anchor_y, 1, 1, np.full(1, np.inf), empty_i,
-                np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+        return (anchor_x, anchor_y, 1, 1, np.full(1, np.inf),
+                np.zeros(2, dtype=np.int64), np.zeros(1, dtype=np.int64),
+                np.zeros(0, dtype=np.int64))
     xmin = x[0]
     xmax = x[0]
     ymin = y[0]
@@ -151,10 +152,10 @@ def candidate_runs(px, py, pz, x0, y0, cell_size, ncx, ncy, base,
 
 
 @njit(cache=True)
-def _neighbour_lists(x, y, z, cell_size, x0, y0, ncx, ncy, base, column_start,
-                     cell_start):
+def _neighbour_lists(x, y, z, radius, cell_size, x0, y0, ncx, ncy, base,
+                     column_start, cell_start):
     n = x.shape[0]
-    r2max = cell_size * cell_size
+    r2max = radius * radius
     run_start = np.empty(MAX_RUNS, dtype=np.int64)
     run_stop = np.empty(MAX_RUNS, dtype=np.int64)
     count = np.zeros(n + 1, dtype=np.int64)
@@ -198,8 +199,9 @@ class ColumnGrid:
     Parameters
     ----------
     cell_size : float
-        Side of a column and height of a layer (m); the search radius. The
-        solver uses the kernel support radius ``2 h``.
+        The search radius (m): columns are this wide (to one part in 1e9)
+        and layers this high. The solver uses the kernel support radius
+        ``2 h``.
     anchor : tuple of float, optional
         A fixed point the column boundaries are aligned to (the DEM's lower
         left corner), so that windows of successive rebuilds line up.
@@ -208,7 +210,7 @@ class ColumnGrid:
     --------
     >>> import numpy as np
     >>> from landlab_lava.grids.column_grid import ColumnGrid
-    >>> x = np.array([0.0, 0.5, 3.0]); y = np.zeros(3); z = np.zeros(3)
+    >>> x = np.array([0.0, 0.5, 3.5]); y = np.zeros(3); z = np.zeros(3)
     >>> grid = ColumnGrid(cell_size=1.0)
     >>> order = grid.build(x, y, z)
     >>> grid.n_columns, grid.n_cells
@@ -222,7 +224,11 @@ class ColumnGrid:
         cell_size = float(cell_size)
         if not (np.isfinite(cell_size) and cell_size > 0.0):
             raise ValueError(f"cell_size must be a finite number > 0 m, got {cell_size!r}")
-        self.cell_size = cell_size
+        self.radius = cell_size
+        # Cells a hair wider than the search radius: rounding in
+        # floor((x - x0) / s) can then never put two points closer than the
+        # radius two columns apart.
+        self.cell_size = cell_size * (1.0 + 1e-9)
         self.anchor = (float(anchor[0]), float(anchor[1]))
         self._built = False
 
@@ -245,7 +251,8 @@ class ColumnGrid:
 
     @property
     def n_cells(self):
-        """Number of occupied (column, layer) cells, at most the particle count."""
+        """Number of (column, layer) cells: in each column, the layers from its
+        lowest to its highest particle."""
         return int(self.column_start[-1])
 
     def arrays(self):
@@ -264,6 +271,6 @@ class ColumnGrid:
         """
         if not self._built:
             raise RuntimeError("call build() before neighbour_lists()")
-        return _neighbour_lists(x, y, z, self.cell_size, self.x0, self.y0,
+        return _neighbour_lists(x, y, z, self.radius, self.cell_size, self.x0, self.y0,
                                 self.ncx, self.ncy, self.base,
                                 self.column_start, self.cell_start)

@@ -11,9 +11,9 @@ bilinear interpolation. Each node is one of
 - ``EXIT``: an open boundary node; lava whose nearest node is an exit leaves
   the domain.
 
-Elevations of wall nodes are never used as ground (they may be NODATA):
-for interpolation they are replaced by the elevation of the nearest flow
-node.
+Elevations of wall nodes, and non-finite elevations of exit nodes, are
+never used as ground (they may be NODATA): for interpolation they are
+replaced by the elevation of the nearest node with a usable one.
 """
 import math
 
@@ -61,10 +61,15 @@ class Terrain:
         wall = kind == WALL
         if wall.all():
             raise ValueError("every node is closed: there is no ground for lava")
+        # walls, and exits without a finite elevation (NODATA at an open
+        # edge), take the elevation of the nearest usable node
+        unusable = wall | ~np.isfinite(elevation)
+        if unusable.all():
+            raise ValueError("no open node has a finite elevation")
         ground = elevation.copy()
-        if wall.any():
+        if unusable.any():
             nearest = ndimage.distance_transform_edt(
-                wall, return_distances=False, return_indices=True
+                unusable, return_distances=False, return_indices=True
             )
             ground = elevation[nearest[0], nearest[1]]
         self.ground = np.ascontiguousarray(ground)

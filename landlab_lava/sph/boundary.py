@@ -49,19 +49,21 @@ TABLE_SIZE = 2049
 
 
 def wall_tables(size=TABLE_SIZE):
-    """Tabulate ``A h``, ``B`` and ``T`` at ``d / h = linspace(0, 2, size)``.
+    """Tabulate ``A h``, ``B``, ``T`` and ``G`` at ``d / h = linspace(0, 2, size)``.
 
-    Returns an array of shape ``(3, size)`` for ``h = 1``; ``A`` scales as
-    ``1 / h``, ``B`` and ``T`` do not depend on ``h``.
+    ``G(d)``, the integral of ``W`` over the wall region (the share of the
+    kernel the wall hides), is used by the surface detection. Returns an
+    array of shape ``(4, size)`` for ``h = 1``; ``A`` scales as ``1 / h``,
+    the others do not depend on ``h``.
 
     Examples
     --------
     >>> from landlab_lava.sph.boundary import wall_tables
     >>> table = wall_tables()
-    >>> [round(float(v), 4) for v in table[1:, 0]]  # half of -1 at the plane
-    [-0.5, -0.5]
+    >>> [round(float(v), 4) for v in table[1:, 0]]  # half of -1, and of 1
+    [-0.5, -0.5, 0.5]
     >>> [abs(float(v)) for v in table[:, -1]]  # nothing beyond the support
-    [0.0, 0.0, 0.0]
+    [0.0, 0.0, 0.0, 0.0]
     """
     fine = 64 * (size - 1) + 1
     s = np.linspace(0.0, 2.0, fine)
@@ -79,10 +81,26 @@ def wall_tables(size=TABLE_SIZE):
     b = -2.0 * np.pi * tail(s * s * w)
     inner = tail(dwdr * s * s) + s * s * w  # int_s^2 W'(r) (r^2 - s^2) dr
     t = np.pi * tail(inner)
-    return np.ascontiguousarray(np.stack([a, b, t])[:, ::64])
+    g = 2.0 * np.pi * tail(tail(s * w))  # int over the wall region of W
+    return np.ascontiguousarray(np.stack([a, b, t, g])[:, ::64])
 
 
 WALL_TABLE = wall_tables()
+
+
+@njit(cache=True, inline="always")
+def hidden_share(d, h, table):
+    """``G(d)``: the share of the kernel that a plane at distance ``d`` hides."""
+    q = d / h
+    if q >= 2.0:
+        return 0.0
+    if q < 0.0:
+        q = 0.0
+    size = table.shape[1]
+    u = q * (size - 1) / 2.0
+    k = min(int(u), size - 2)
+    f = u - k
+    return (1.0 - f) * table[3, k] + f * table[3, k + 1]
 
 
 @njit(cache=True, inline="always")

@@ -21,6 +21,12 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
   ``alpha h c / 10``), which nearly inviscid flows need to stay stable;
 - **laminar viscosity** (Morris et al. 1997), for viscous rheologies:
   ``a_i += sum_j m (mu_i + mu_j) / (rho_i rho_j) F r^2 / (r^2 + 0.01 h^2) v_ij``;
+- **heat conduction** (Brookshaw 1985; Cleary & Monaghan 1999), for a
+  uniform conductivity ``k``: ``dT_i/dt = 2 k / (rho_i c_p) sum_j V_j
+  (T_i - T_j) F r^2 / (r^2 + 0.01 h^2)``. One pass, antisymmetric in
+  ``i, j`` (heat is conserved to rounding), and with a compact stencil;
+  the seed's two-pass gradient-of-gradient form doubles the stencil and
+  decouples odd and even particles;
 - **kernel mean velocity**, for the seed's relaxation viscosity
   (Stora et al. 1999, section 2.3): ``<v>_i = sum_j V_j W_ij v_j /
   sum_j V_j W_ij`` (self included, Shepard-normalised so that a free surface
@@ -34,6 +40,12 @@ bounce).
 
 References
 ----------
+Brookshaw, L. (1985). A method of calculating radiative heat diffusion in
+particle simulations. Proc. Astron. Soc. Aust. 6, 207-210.
+
+Cleary, P. W., & Monaghan, J. J. (1999). Conduction modelling using
+smoothed particle hydrodynamics. J. Comput. Phys. 148, 227-264.
+
 Molteni, D., & Colagrossi, A. (2009). A simple procedure to improve the
 pressure evaluation in hydrodynamic context using the SPH. Comput. Phys.
 Commun. 180, 861-872.
@@ -64,11 +76,13 @@ def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
 
 @njit(parallel=True, cache=True)
 def interaction_rates(
-    x, y, z, vx, vy, vz, density, pressure, viscosity,
+    x, y, z, vx, vy, vz, density, pressure, viscosity, temperature,
     mass, h, sound_speed, rest_density, gravity, delta, artificial_viscosity,
-    relaxation, col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
+    relaxation, conductivity, heat_capacity,
+    col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
     ground, kind, tx0, ty0, tdx, tdy, wall_table,
     accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
+    temperature_rate,
 ):
     """Accelerations, density rates and kernel mean velocities (see module).
 
@@ -81,6 +95,7 @@ def interaction_rates(
     stiffness = sound_speed * sound_speed
     diffusion = 2.0 * delta * h * sound_speed
     w_self = wendland_w(0.0, h)
+    conduction = conductivity > 0.0
     for i in prange(n):
         xi = x[i]
         yi = y[i]
@@ -95,6 +110,8 @@ def interaction_rates(
         ay = 0.0
         az = 0.0
         drho = 0.0
+        dtemp = 0.0
+        ti = temperature[i]
         vol_i = mass / rhoi
         sw = vol_i * w_self
         swx = sw * vxi
@@ -128,6 +145,8 @@ def interaction_rates(
                     vol_j = mass / rhoj
                     hydro = rest_density * gravity * dz / stiffness
                     drho -= diffusion * vol_j * (rhoj - rhoi - hydro) * f
+                    if conduction:
+                        dtemp += vol_j * (ti - temperature[j]) * f * r2 / (r2 + eta2)
                     vdotx = dvx * dx + dvy * dy + dvz * dz
                     if vdotx < 0.0:
                         pi_ij = (-artificial_viscosity * h * sound_speed * vdotx
@@ -180,6 +199,7 @@ def interaction_rates(
         accel_y[i] = ay
         accel_z[i] = az - gravity
         density_rate[i] = drho
+        temperature_rate[i] = 2.0 * conductivity * dtemp / (rhoi * heat_capacity)
         if relaxation:
             mean_vx[i] = swx / sw
             mean_vy[i] = swy / sw

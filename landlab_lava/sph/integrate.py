@@ -22,7 +22,8 @@ nearest node is an open boundary node is flagged as exited.
 
 The step (Monaghan 1992; Morris et al. 1997) is the smallest of
 ``0.25 h / (c + |v|max)`` (sound), ``0.25 sqrt(h / |a|max)`` (force) and
-``0.125 h^2 / nu_max`` (viscous diffusion; laminar viscosity only).
+``0.125 h^2 / nu_max`` (viscous diffusion; laminar viscosity only) and
+``0.125 h^2 / kappa`` (heat conduction).
 """
 import math
 
@@ -60,8 +61,11 @@ def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
     return math.sqrt(v2), math.sqrt(a2), nu, drho, finite
 
 
-def stable_step(h, sound_speed, v_max, a_max, nu_max):
+def stable_step(h, sound_speed, v_max, a_max, nu_max, kappa=0.0):
     """The largest step the explicit conditions allow, and which one binds.
+
+    ``kappa`` is the thermal diffusivity (m2/s): heat conduction obeys the
+    same diffusion limit as viscosity.
 
     Examples
     --------
@@ -76,6 +80,8 @@ def stable_step(h, sound_speed, v_max, a_max, nu_max):
         limits["force"] = FORCE_NUMBER * math.sqrt(h / a_max)
     if nu_max > 0.0:
         limits["viscous"] = VISCOUS_NUMBER * h * h / nu_max
+    if kappa > 0.0:
+        limits["conduction"] = VISCOUS_NUMBER * h * h / kappa
     name = min(limits, key=limits.get)
     return limits[name], name
 

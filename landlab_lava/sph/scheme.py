@@ -23,11 +23,17 @@ import numpy as np
 from ..errors import LavaFlowInstabilityError
 from ..grids.column_grid import ColumnGrid
 from .boundary import WALL_TABLE
+from ..grids.raster_fields import particles_to_nodes
 from .forces import interaction_rates
 from .integrate import integrate, stable_step, step_limits
 from .kernels import SMOOTHING_RATIO, kernel_second_moment
 from .particles import Particles
 from .sources import VentEmitter
+from .surface import PLANARITY, THRESHOLD, detect_surface
+from .thermal import RADIATIVE, STORA1999, boundary_heat_rate
+
+#: Steps between two surface detections; heat moves far slower than lava.
+SURFACE_INTERVAL = 10
 
 #: Compression ``rho / rho0 - 1`` that stops a run. Weakly compressible SPH
 #: aims at ~1 %; impacts of thin, nearly inviscid sheets reach ~v/c ~ 10 %
@@ -61,6 +67,8 @@ class WCSPHSolver:
         m/s2, along -z.
     slip_length : float
         Navier slip length of the ground and walls (m); 0 is no-slip.
+    thermal : landlab_lava.Thermal or None
+        Heat-transfer parameters; ``None`` keeps every temperature fixed.
     delta : float
         delta-SPH density diffusion coefficient.
     artificial_viscosity : float
@@ -68,8 +76,8 @@ class WCSPHSolver:
     """
 
     def __init__(self, terrain, spacing, rest_density, rheology, sound_speed,
-                 vents=(), gravity=9.81, slip_length=0.0, delta=DELTA,
-                 artificial_viscosity=ARTIFICIAL_VISCOSITY):
+                 vents=(), gravity=9.81, slip_length=0.0, thermal=None,
+                 delta=DELTA, artificial_viscosity=ARTIFICIAL_VISCOSITY):
         self.terrain = terrain
         self.spacing = float(spacing)
         self.h = SMOOTHING_RATIO * self.spacing
@@ -86,7 +94,10 @@ class WCSPHSolver:
         self.slip_length = float(slip_length)
         self.delta = float(delta)
         self.artificial_viscosity = float(artificial_viscosity)
+        self.thermal = thermal
         self.particles = Particles()
+        self.solid = Particles()
+        self.surface_age = SURFACE_INTERVAL  # steps since the last detection
         xmin, _, ymin, _ = terrain.extent
         self.column_grid = ColumnGrid(2.0 * self.h, anchor=(xmin, ymin))
         self.emitters = [VentEmitter(v, self.spacing, terrain.heights) for v in vents]
@@ -97,7 +108,9 @@ class WCSPHSolver:
         self.last_limit = ""
         self.added_count = 0
         self.lost_count = 0
+        self.solidified_count = 0
         self.wall_time = 0.0
+        self.n_capped = 0
 
     @property
     def particle_volume(self):
@@ -129,9 +142,47 @@ class WCSPHSolver:
     def _material(self, temperature):
         """Per-particle viscosity (Pa s) and relaxation rate (1/s)."""
         rh = self.rheology
+        self.n_capped = int(np.count_nonzero(rh.is_capped(temperature)))
         if self.relaxation:
             return rh.viscosity(temperature), rh.relaxation_rate(temperature)
         return np.asarray(rh.viscosity(temperature), dtype=float), np.zeros(0)
+
+    def update_surface(self, rebuild=True):
+        """Flag the particles at the lava-air surface (``particles.is_surface``).
+
+        ``rebuild=False`` reuses the column grid, which must then be built
+        for the particles as they are."""
+        p = self.particles
+        if p.n:
+            if rebuild:
+                p.reorder(self.column_grid.build(p.x, p.y, p.z))
+            detect_surface(p.x, p.y, p.z, p.density, self.mass, self.h, self.spacing,
+                           THRESHOLD, PLANARITY, *self.column_grid.arrays(),
+                           *self.terrain.arrays(), WALL_TABLE, p.is_surface)
+        self.surface_age = 0
+
+    def _solidify(self):
+        """Particles below the solidus become solid: they leave the solve and
+        their volume is added to the ground the liquid flows on."""
+        p = self.particles
+        frozen = p.temperature < self.thermal.solidus
+        k = int(np.count_nonzero(frozen))
+        if k == 0:
+            return
+        self.solid.append(x=p.x[frozen], y=p.y[frozen], z=p.z[frozen],
+                          density=p.density[frozen], temperature=p.temperature[frozen])
+        self.solid.is_solid[-k:] = True
+        self.solid.ident[-k:] = p.ident[frozen]
+        t = self.terrain
+        n_nodes = t.ground.size
+        added = np.zeros(n_nodes)
+        scratch = [np.empty(n_nodes) for _ in range(4)]
+        particles_to_nodes(p.x[frozen], p.y[frozen], p.z[frozen], p.temperature[frozen],
+                           np.ones(k, dtype=bool), self.spacing, t.kind, t.x0, t.y0,
+                           t.dx, t.dy, added, *scratch)
+        t.ground += added.reshape(t.ground.shape)
+        p.remove(frozen)
+        self.solidified_count += k
 
     def step(self, dt_max):
         """One step of at most ``dt_max`` seconds; returns the step taken."""
@@ -148,6 +199,7 @@ class WCSPHSolver:
         # tensile instability) and into the ground; expanded lava at a free
         # surface or in spray just carries no pressure.
         pressure = self.sound_speed**2 * np.maximum(density - self.rest_density, 0.0)
+        thermal = self.thermal
         viscosity, relaxation_rate = self._material(p.temperature)
         viscosity = np.broadcast_to(viscosity, (n,)).astype(float, copy=False)
         if viscosity.shape != (n,):
@@ -159,18 +211,35 @@ class WCSPHSolver:
         mvx = np.empty(n)
         mvy = np.empty(n)
         mvz = np.empty(n)
+        dtemp = np.empty(n)
+        conductivity = thermal.conductivity if thermal is not None else 0.0
+        heat_capacity = thermal.heat_capacity if thermal is not None else 1.0
         if n:
             interaction_rates(
                 p.x, p.y, p.z, p.vx, p.vy, p.vz, density, pressure, viscosity,
-                self.mass, self.h, self.sound_speed, self.rest_density,
-                self.gravity, self.delta, self.artificial_viscosity,
-                self.relaxation, *grid.arrays(),
-                *terrain, WALL_TABLE, ax, ay, az, drho, mvx, mvy, mvz)
+                p.temperature, self.mass, self.h, self.sound_speed,
+                self.rest_density, self.gravity, self.delta,
+                self.artificial_viscosity, self.relaxation, conductivity,
+                heat_capacity, *grid.arrays(), *terrain, WALL_TABLE,
+                ax, ay, az, drho, mvx, mvy, mvz, dtemp)
+            if thermal is not None:
+                if self.surface_age >= SURFACE_INTERVAL:
+                    self.update_surface(rebuild=False)
+                self.surface_age += 1
+                boundary_heat_rate(
+                    p.x, p.y, p.z, p.temperature, p.is_surface, self.spacing,
+                    self.rest_density, thermal.heat_capacity, thermal.conductivity,
+                    RADIATIVE if thermal.surface_law == "radiative" else STORA1999,
+                    thermal.emissivity, thermal.convection_coefficient,
+                    thermal.air_temperature, thermal.stora_coefficient,
+                    thermal.ground_temperature, thermal.ground_conductivity,
+                    *terrain, dtemp)
         v_max, a_max, nu_max, compression, finite = step_limits(
             p.vx, p.vy, p.vz, ax, ay, az, viscosity, density, self.rest_density)
         if self.relaxation:
             nu_max = 0.0  # integrated exactly
-        dt, limit = stable_step(self.h, self.sound_speed, v_max, a_max, nu_max)
+        kappa = conductivity / (self.rest_density * heat_capacity)
+        dt, limit = stable_step(self.h, self.sound_speed, v_max, a_max, nu_max, kappa)
         if not finite:
             raise LavaFlowInstabilityError(
                 "non-finite state", self.steps, self.time,
@@ -191,10 +260,14 @@ class WCSPHSolver:
                 mvx, mvy, mvz, relaxation_rate, viscosity, self.relaxation,
                 self.h, self.spacing, self.slip_length, *terrain, WALL_TABLE,
                 exited)
+            if thermal is not None:
+                p.temperature[:] += dt * dtemp
             n_exited = int(exited.sum())
             if n_exited:
                 p.remove(exited)
                 self.lost_count += n_exited
+            if thermal is not None:
+                self._solidify()
         for emitter in self.emitters:
             emitter.erupt(self.time, self.time + dt)
         self.time += dt
