@@ -61,3 +61,46 @@ def boundary_heat_rate(x, y, z, temperature, is_surface, spacing, rest_density,
             if (z[i] - zg) * gnz < spacing:
                 loss += (t - ground_temperature) / resistance * area
         temperature_rate[i] -= loss / heat_per_kelvin
+
+
+def conduction_rate(x, y, z, temperature, density, mass, h, conductivity,
+                    heat_capacity):
+    """``dT/dt`` (K/s) of heat conduction alone among free particles.
+
+    The interaction pass of :mod:`.forces` with the particles at rest and
+    no ground in reach; for tests and for users who want the operator.
+    Arrays are in any order; the result is in the same order.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab_lava.sph.thermal import conduction_rate
+    >>> x = np.array([0.0, 1.0]); y = z = np.zeros(2)
+    >>> rate = conduction_rate(x, y, z, np.array([1.0, 0.0]), np.ones(2), 1.0,
+    ...                        1.0, 1.0, 1.0)
+    >>> bool(rate[0] < 0.0 < rate[1]), float(rate.sum())
+    (True, 0.0)
+    """
+    import numpy as np
+
+    from ..grids.column_grid import ColumnGrid
+    from .boundary import WALL_TABLE
+    from .forces import interaction_rates
+
+    x, y, z, temperature, density = (np.ascontiguousarray(a, dtype=float) for a in
+                                     (x, y, z, temperature, density))
+    n = x.shape[0]
+    grid = ColumnGrid(2.0 * h, anchor=(float(x.min()), float(y.min())))
+    order = grid.build(x, y, z)
+    ground = np.full((2, 2), float(z.min()) - 1e3 * h)
+    kind = np.zeros((2, 2), dtype=np.int8)
+    zeros = np.zeros(n)
+    out = [np.empty(n) for _ in range(8)]
+    interaction_rates(
+        x[order], y[order], z[order], zeros, zeros, zeros, density[order], zeros,
+        zeros, temperature[order], mass, h, 1.0, 1.0, 0.0, 0.0, 0.0, False,
+        conductivity, heat_capacity, *grid.arrays(), ground, kind,
+        float(x.min()) - 1.0, float(y.min()) - 1.0, 1e6, 1e6, WALL_TABLE, *out)
+    rate = np.empty(n)
+    rate[order] = out[7]
+    return rate
