@@ -241,11 +241,6 @@ class LavaFlow(Component):
         if rheology is None:
             rheology = VFT.basalt()
         rheology = as_rheology(rheology)
-        if getattr(rheology, "kind", None) not in ("viscous", "relaxation") or hasattr(
-                rheology, "apparent_viscosity"):
-            raise ValueError(
-                f"rheology {type(rheology).__name__} is not supported by the solver yet; "
-                "use Newtonian, VFT, Dragoni or Stora1999")
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; "
                              f"got {method!r}")
@@ -484,13 +479,17 @@ class LavaFlow(Component):
             solver.update_surface()
         p = _Namespace(self._all_particles())
         n = p.x.shape[0]
-        viscosity = np.broadcast_to(
-            np.asarray(solver.rheology.viscosity(p.temperature), dtype=float), (n,))
+        if solver.yield_stress:
+            viscosity = solver.rheology.apparent_viscosity(p.temperature, p.strain_rate)
+        else:
+            viscosity = solver.rheology.viscosity(p.temperature)
+        viscosity = np.broadcast_to(np.asarray(viscosity, dtype=float), (n,))
         units = {"x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
                  "temperature": "degC", "density": "kg/m3"}
         data = {name: ("particle", getattr(p, name), {"units": u})
                 for name, u in units.items()}
         data["viscosity"] = ("particle", viscosity.copy(), {"units": "Pa s"})
+        data["strain_rate"] = ("particle", p.strain_rate, {"units": "1/s"})
         data["is_surface"] = ("particle", p.is_surface)
         data["is_solid"] = ("particle", p.is_solid)
         return xr.Dataset(data, coords={"particle": p.ident},

@@ -32,6 +32,10 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
   sum_j V_j W_ij`` (self included, Shepard-normalised so that a free surface
   is not dragged toward rest);
 
+- **strain rate** ``|D| = sqrt(2 D:D)`` from the SPH velocity gradient
+  ``grad v_i = sum_j V_j (v_j - v_i) (x) grad W_ij`` plus the ground's
+  share, for yield-strength rheologies;
+
 then the ground and wall pressure terms of :mod:`.boundary` and gravity.
 The wall's density rate ``rho_i (v_i . n) A`` is added by the integrator
 with the *new* velocity, which makes the particle-wall "spring" symplectic
@@ -78,11 +82,11 @@ def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
 def interaction_rates(
     x, y, z, vx, vy, vz, density, pressure, viscosity, temperature,
     mass, h, sound_speed, rest_density, gravity, delta, artificial_viscosity,
-    relaxation, conductivity, heat_capacity,
+    relaxation, conductivity, heat_capacity, slip_length, spacing, strain,
     col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
     ground, kind, tx0, ty0, tdx, tdy, wall_table,
     accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
-    temperature_rate,
+    temperature_rate, strain_rate,
 ):
     """Accelerations, density rates and kernel mean velocities (see module).
 
@@ -112,6 +116,16 @@ def interaction_rates(
         drho = 0.0
         dtemp = 0.0
         ti = temperature[i]
+        # velocity gradient G_ab = d v_a / d x_b (for the strain rate)
+        gxx = 0.0
+        gxy = 0.0
+        gxz = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        gyz = 0.0
+        gzx = 0.0
+        gzy = 0.0
+        gzz = 0.0
         vol_i = mass / rhoi
         sw = vol_i * w_self
         swx = sw * vxi
@@ -147,6 +161,18 @@ def interaction_rates(
                     drho -= diffusion * vol_j * (rhoj - rhoi - hydro) * f
                     if conduction:
                         dtemp += vol_j * (ti - temperature[j]) * f * r2 / (r2 + eta2)
+                    if strain:
+                        # grad v = sum V_j (v_j - v_i) (x) F x_ij
+                        vf = -vol_j * f
+                        gxx += vf * dvx * dx
+                        gxy += vf * dvx * dy
+                        gxz += vf * dvx * dz
+                        gyx += vf * dvy * dx
+                        gyy += vf * dvy * dy
+                        gyz += vf * dvy * dz
+                        gzx += vf * dvz * dx
+                        gzy += vf * dvz * dy
+                        gzz += vf * dvz * dz
                     vdotx = dvx * dx + dvy * dy + dvz * dz
                     if vdotx < 0.0:
                         pi_ij = (-artificial_viscosity * h * sound_speed * vdotx
@@ -180,6 +206,23 @@ def interaction_rates(
             ax += normal * gnx + tang * (-g_dot_n * gnx)
             ay += normal * gny + tang * (-g_dot_n * gny)
             az += normal * gnz + tang * (-gravity - g_dot_n * gnz)
+            if strain:
+                # the wall's share: its Navier-slip velocity, v_w - v_i =
+                # -v_t s / (d + slip), gives -v_t (x) n B / (d + slip)
+                vn = vxi * gnx + vyi * gny + vzi * gnz
+                c = -fb / (max(d, 0.5 * spacing) + slip_length)
+                tx = vxi - vn * gnx
+                ty = vyi - vn * gny
+                tz = vzi - vn * gnz
+                gxx += c * tx * gnx
+                gxy += c * tx * gny
+                gxz += c * tx * gnz
+                gyx += c * ty * gnx
+                gyy += c * ty * gny
+                gyz += c * ty * gnz
+                gzx += c * tz * gnx
+                gzy += c * tz * gny
+                gzz += c * tz * gnz
         # vertical wall faces of closed nodes, normals into the lava
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
@@ -200,6 +243,13 @@ def interaction_rates(
         accel_z[i] = az - gravity
         density_rate[i] = drho
         temperature_rate[i] = 2.0 * conductivity * dtemp / (rhoi * heat_capacity)
+        if strain:
+            # |D| = sqrt(2 D:D), D the symmetric part of G
+            dxy = 0.5 * (gxy + gyx)
+            dxz = 0.5 * (gxz + gzx)
+            dyz = 0.5 * (gyz + gzy)
+            strain_rate[i] = math.sqrt(2.0 * (gxx * gxx + gyy * gyy + gzz * gzz)
+                                       + 4.0 * (dxy * dxy + dxz * dxz + dyz * dyz))
         if relaxation:
             mean_vx[i] = swx / sw
             mean_vy[i] = swy / sw

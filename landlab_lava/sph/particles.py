@@ -7,7 +7,8 @@ particles and the volume accounting is exact.
 import numpy as np
 
 #: Per-particle float64 state, in the order the solver stores it.
-FLOAT_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density", "temperature")
+FLOAT_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density", "temperature",
+                "strain_rate")
 #: Per-particle flags.
 BOOL_FIELDS = ("is_surface", "is_solid")
 
@@ -74,7 +75,7 @@ class Particles:
         self._reserve(self._n + k)
         sl = slice(self._n, self._n + k)
         values = dict(x=x, y=y, z=z, vx=vx, vy=vy, vz=vz, density=density,
-                      temperature=temperature)
+                      temperature=temperature, strain_rate=0.0)
         for name, value in values.items():
             self._data[name][sl] = value
         self._data["is_surface"][sl] = False

@@ -85,6 +85,7 @@ class WCSPHSolver:
         self.mass = self.rest_density * self.spacing**3
         self.rheology = rheology
         self.relaxation = rheology.kind == "relaxation"
+        self.yield_stress = hasattr(rheology, "apparent_viscosity")
         if self.relaxation:
             if rheology.second_moment is None:
                 rheology.second_moment = kernel_second_moment(self.h)
@@ -145,6 +146,11 @@ class WCSPHSolver:
         self.n_capped = int(np.count_nonzero(rh.is_capped(temperature)))
         if self.relaxation:
             return rh.viscosity(temperature), rh.relaxation_rate(temperature)
+        if self.yield_stress:
+            # the strain rate of the previous step: yield is a slow switch
+            mu = rh.apparent_viscosity(temperature, self.particles.strain_rate)
+            self.n_capped = int(np.count_nonzero(mu >= rh.max_viscosity))
+            return np.asarray(mu, dtype=float), np.zeros(0)
         return np.asarray(rh.viscosity(temperature), dtype=float), np.zeros(0)
 
     def update_surface(self, rebuild=True):
@@ -220,8 +226,9 @@ class WCSPHSolver:
                 p.temperature, self.mass, self.h, self.sound_speed,
                 self.rest_density, self.gravity, self.delta,
                 self.artificial_viscosity, self.relaxation, conductivity,
-                heat_capacity, *grid.arrays(), *terrain, WALL_TABLE,
-                ax, ay, az, drho, mvx, mvy, mvz, dtemp)
+                heat_capacity, self.slip_length, self.spacing, self.yield_stress,
+                *grid.arrays(), *terrain, WALL_TABLE,
+                ax, ay, az, drho, mvx, mvy, mvz, dtemp, p.strain_rate)
             if thermal is not None:
                 if self.surface_age >= SURFACE_INTERVAL:
                     self.update_surface(rebuild=False)

@@ -95,11 +95,11 @@ def conduction_rate(x, y, z, temperature, density, mass, h, conductivity,
     ground = np.full((2, 2), float(z.min()) - 1e3 * h)
     kind = np.zeros((2, 2), dtype=np.int8)
     zeros = np.zeros(n)
-    out = [np.empty(n) for _ in range(8)]
+    out = [np.empty(n) for _ in range(9)]
     interaction_rates(
         x[order], y[order], z[order], zeros, zeros, zeros, density[order], zeros,
         zeros, temperature[order], mass, h, 1.0, 1.0, 0.0, 0.0, 0.0, False,
-        conductivity, heat_capacity, *grid.arrays(), ground, kind,
+        conductivity, heat_capacity, 0.0, h, False, *grid.arrays(), ground, kind,
         float(x.min()) - 1.0, float(y.min()) - 1.0, 1e6, 1e6, WALL_TABLE, *out)
     rate = np.empty(n)
     rate[order] = out[7]

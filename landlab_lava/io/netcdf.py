@@ -1,0 +1,567 @@
+"""A netCDF time series of the lava fields, safe to interrupt.
+
+Files
+-----
+``<stem>.nc``
+    The node fields of :class:`~landlab_lava.LavaFlow` (those of its
+    ``_info`` that are on the grid, or the ``fields`` asked for), one slice
+    per :meth:`NetCDFWriter.write`, on dims ``(time, y, x)``, with the
+    coordinates ``time`` (s since the start of the run), ``y`` and ``x``
+    (m, the node positions). Each variable has ``units`` and ``long_name``
+    (the ``doc`` of ``_info``), and ``standard_name`` where CF has one. The
+    file also carries Landlab's description of the raster (``shape``,
+    ``xy_spacing``, ``xy_of_lower_left``, ``status_at_node`` and the global
+    attribute ``grid_type``), so ``landlab.io.netcdf.from_netcdf`` rebuilds
+    the grid, its node status included, from it.
+``<stem>_final.nc``
+    (``final=True``, the default) the grid and the fields of the latest
+    slice in Landlab's own layout (``landlab.io.netcdf.to_netcdf``), read
+    back whole by ``landlab.io.netcdf.from_netcdf``. Landlab's reader does
+    not read a time series, so this is how a Landlab user gets the state
+    back. Rewritten after each slice under a temporary name, then renamed.
+``<stem>_particles.nc``
+    (``particles=True``) the particle snapshots, as a contiguous list of
+    observations: every variable of :attr:`LavaFlow.particles` on the one
+    growing dimension ``obs``, with ``slice`` (the index of the time slice
+    in ``<stem>.nc``), ``time`` (s) and ``particle_id`` (the particle's
+    lasting identity) beside them; booleans are stored as bytes 0/1.
+    :func:`open_particles` gives one slice as the :class:`xarray.Dataset`
+    of :attr:`LavaFlow.particles`.
+
+Safety
+------
+The files are netCDF classic (``NETCDF3_64BIT_OFFSET``), appended along
+their one unlimited dimension. A file is first made complete, header and
+all, under a temporary name and renamed into place, so it opens from the
+first moment. A slice is written as: the data variables, then the ``time``
+coordinate, then ``sync()`` (the record count in the header moves only on
+a sync, and only after the data), then the scalar ``complete_slices`` (and
+``complete_obs`` for particles) set to the new count, then ``sync()``
+again. A process killed at any moment (SIGKILL included) leaves files that
+open with :func:`xarray.open_dataset` and hold every complete slice;
+:func:`open_output` and :func:`open_particles` read them trimmed to the
+slices that ``complete_slices`` vouches for.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+from .maps import FIELD_ATTRS, _coordinates, _field_attrs
+
+__all__ = [
+    "NetCDFWriter",
+    "open_output",
+    "open_particles",
+    "sibling_paths",
+    "STANDARD_NAMES",
+]
+
+#: CF standard names of the node fields that have one.
+STANDARD_NAMES = {"topographic__elevation": "surface_altitude"}
+
+#: The netCDF format of every file written here (classic, 64-bit offsets).
+FORMAT = "NETCDF3_64BIT_OFFSET"
+
+#: netCDF classic types for the dtypes a field or particle variable may have.
+_CLASSIC_TYPES = {
+    np.dtype("float64"): "f8",
+    np.dtype("float32"): "f4",
+    np.dtype("int32"): "i4",
+    np.dtype("int16"): "i2",
+    np.dtype("int8"): "i1",
+}
+
+_INT32_MAX = np.iinfo(np.int32).max
+
+
+def sibling_paths(path):
+    """The files a :class:`NetCDFWriter` writes for the series ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The time-series file, e.g. ``out/run.nc``.
+
+    Returns
+    -------
+    dict of pathlib.Path
+        ``{"series": out/run.nc, "final": out/run_final.nc,
+        "particles": out/run_particles.nc}``.
+
+    Examples
+    --------
+    >>> from landlab_lava.io.netcdf import sibling_paths
+    >>> sorted(p.name for p in sibling_paths("out/run.nc").values())
+    ['run.nc', 'run_final.nc', 'run_particles.nc']
+    """
+    path = Path(path)
+    return {
+        "series": path,
+        "final": path.with_name(f"{path.stem}_final{path.suffix}"),
+        "particles": path.with_name(f"{path.stem}_particles{path.suffix}"),
+    }
+
+
+def _temporary_sibling(path, suffix=".tmp"):
+    path = Path(path)
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
+
+
+def _classic_dtype(values, name):
+    """The array as a dtype netCDF classic stores, and its type code."""
+    values = np.asarray(values)
+    if values.dtype == bool:
+        values = values.astype(np.int8)
+    elif values.dtype.kind in "iu":
+        if values.size and (values.min() < -_INT32_MAX or values.max() > _INT32_MAX):
+            raise ValueError(f"{name}: integer values beyond 32 bits cannot be stored")
+        if values.dtype not in _CLASSIC_TYPES:
+            values = values.astype(np.int32)
+    elif values.dtype not in _CLASSIC_TYPES:
+        values = values.astype(np.float64)
+    return values, _CLASSIC_TYPES[values.dtype]
+
+
+def _fill_value(code):
+    return np.nan if code[0] == "f" else None
+
+
+class NetCDFWriter:
+    """Append the lava fields to a netCDF time series, one slice per call.
+
+    See the module's documentation for the files and their layout. The
+    files are created at the first :meth:`write` (a file already at
+    ``path`` is replaced then), so the fields need only exist by then.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The time-series file (``.nc``); its folder must exist.
+    grid : landlab.RasterModelGrid
+        The grid whose node fields are written.
+    fields : iterable of str, optional
+        Node fields to write; by default those of the component's ``_info``
+        with ``mapping == "node"`` that are on the grid at the first write.
+    particles : bool, optional
+        Also write the particle snapshots to ``<stem>_particles.nc``.
+    attrs : dict, optional
+        Extra global attributes of the files (strings or numbers).
+    final : bool, optional
+        Keep ``<stem>_final.nc``, the latest slice in Landlab's layout,
+        for ``landlab.io.netcdf.from_netcdf`` (default True).
+
+    Attributes
+    ----------
+    path, final_path, particles_path : pathlib.Path
+        The files (``particles_path``/``final_path`` are None if not
+        written).
+    n_slices : int
+        Slices written so far.
+    fields : list of str or None
+        The fields written (None until the first write, if not given).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_lava import LavaFlow
+    >>> from landlab_lava.io.netcdf import NetCDFWriter, open_output
+    >>> grid = RasterModelGrid((6, 7), xy_spacing=2.0)
+    >>> z = grid.add_zeros("topographic__elevation", at="node")
+    >>> lava = LavaFlow(grid, particle_spacing=1.0)
+    >>> folder = tempfile.mkdtemp()
+    >>> with NetCDFWriter(os.path.join(folder, "run.nc"), grid) as writer:
+    ...     writer.write(lava)
+    ...     lava.run_one_step(0.01)
+    ...     writer.write(lava)
+    >>> with open_output(os.path.join(folder, "run.nc")) as ds:
+    ...     print(dict(ds["lava__thickness"].sizes), ds["time"].values)
+    {'time': 2, 'y': 6, 'x': 7} [0.   0.01]
+    """
+
+    def __init__(self, path, grid, fields=None, particles=False, attrs=None, final=True):
+        shape = getattr(grid, "shape", None)
+        if shape is None or len(shape) != 2:
+            raise ValueError("grid: expected a landlab RasterModelGrid")
+        paths = sibling_paths(path)
+        self.path = paths["series"]
+        if not self.path.parent.is_dir():
+            raise ValueError(f"path: the folder {str(self.path.parent)!r} does not exist")
+        if not isinstance(particles, bool):
+            raise ValueError(f"particles: expected True or False, got {particles!r}")
+        if not isinstance(final, bool):
+            raise ValueError(f"final: expected True or False, got {final!r}")
+        if fields is not None:
+            fields = [fields] if isinstance(fields, str) else list(dict.fromkeys(fields))
+            if not fields:
+                raise ValueError("fields: expected at least one field name")
+            for name in fields:
+                if not isinstance(name, str):
+                    raise ValueError(f"fields: expected names of node fields, got {name!r}")
+        attrs = dict(attrs or {})
+        for key, value in attrs.items():
+            if not isinstance(key, str) or not isinstance(value, (str, int, float)) or (
+                    isinstance(value, bool)):
+                raise ValueError(f"attrs: {key!r} must be a string or a number, got {value!r}")
+        self.grid = grid
+        self.fields = fields
+        self.attrs = attrs
+        self.final_path = paths["final"] if final else None
+        self.particles_path = paths["particles"] if particles else None
+        self.n_slices = 0
+        self._n_obs = 0
+        self._series = None
+        self._particles = None
+        self._particle_vars = None
+        self._info = {}
+        self._last_time = None
+
+    # ------------------------------------------------------------ context
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        """Close the files (a later :meth:`write` is an error)."""
+        for handle in (self._series, self._particles):
+            if handle is not None and handle.isopen():
+                handle.close()
+        self._closed = True
+
+    # ------------------------------------------------------------- writing
+    def write(self, lava):
+        """Append one time slice: the node fields now, at ``lava.time``.
+
+        Parameters
+        ----------
+        lava : LavaFlow
+            The component; read: ``time``, ``_info`` (units, long names,
+            default fields) and, with ``particles=True``, ``particles``.
+
+        Raises
+        ------
+        ValueError
+            If ``lava.time`` is not after the last slice's time, or a field
+            is not a node field of the grid.
+        """
+        if getattr(self, "_closed", False):
+            raise ValueError("write: the writer is closed")
+        time = float(lava.time)
+        if not np.isfinite(time):
+            raise ValueError(f"lava.time must be finite, got {time!r}")
+        if self._last_time is not None and not time > self._last_time:
+            raise ValueError(
+                f"lava.time ({time} s) must be after the last slice's time "
+                f"({self._last_time} s)")
+        if self._series is None:
+            self._create(lava)
+        values = {}
+        for name in self.fields:
+            if name not in self.grid.at_node:
+                raise ValueError(f"fields: {name!r} is no longer a node field of the grid")
+            values[name] = np.asarray(self.grid.at_node[name]).reshape(self.grid.shape)
+        snapshot = lava.particles if self._particles is not None else None
+
+        # Particles first, so that a slice the series holds has its particles.
+        if snapshot is not None:
+            self._write_particles(snapshot, time)
+        k = self.n_slices
+        series = self._series
+        for name, array in values.items():
+            series[name][k, :, :] = _classic_dtype(array, name)[0]
+        series["time"][k] = time
+        series.sync()
+        series["complete_slices"].assignValue(k + 1)
+        series.sync()
+        self.n_slices = k + 1
+        self._last_time = time
+        if self.final_path is not None:
+            self._write_final(time)
+
+    def _create(self, lava):
+        import netCDF4
+
+        grid = self.grid
+        info = dict(getattr(type(lava), "_info", None) or getattr(lava, "_info", {}) or {})
+        self._info = info
+        if self.fields is None:
+            self.fields = [
+                name for name, meta in info.items()
+                if meta.get("mapping", "node") == "node" and name in grid.at_node
+            ]
+            if not self.fields:
+                raise ValueError("fields: none of the component's node fields is on the grid")
+        for name in self.fields:
+            if name not in grid.at_node:
+                raise ValueError(
+                    f"fields: {name!r} is not a node field of the grid "
+                    f"(it has {sorted(grid.at_node.keys())})")
+
+        x, y = _coordinates(grid)
+        global_attrs = {
+            "Conventions": "CF-1.8",
+            "title": "landlab-lava time series of node fields",
+            "source": "landlab-lava",
+            "grid_type": "uniform_rectilinear",
+            "layout": "node fields on (time, y, x); complete_slices counts the "
+                      "slices fully written (read with landlab_lava.io.netcdf.open_output)",
+            **self.attrs,
+        }
+
+        def build(handle):
+            handle.setncatts(global_attrs)
+            handle.createDimension("time", None)
+            handle.createDimension("y", y.size)
+            handle.createDimension("x", x.size)
+            handle.createDimension("dim", 2)
+            handle.createDimension("node", grid.number_of_nodes)
+            t = handle.createVariable("time", "f8", ("time",))
+            t.setncatts({"units": "s", "standard_name": "time", "axis": "T",
+                         "long_name": "simulated time since the start of the run"})
+            for name, values, axis in (("x", x, "X"), ("y", y, "Y")):
+                v = handle.createVariable(name, "f8", (name,))
+                v.setncatts({"units": "m", "axis": axis,
+                             "standard_name": f"projection_{name}_coordinate",
+                             "long_name": f"{name} of node"})
+                v[:] = values
+            for name in self.fields:
+                sample = np.asarray(grid.at_node[name])
+                code = _classic_dtype(sample[:1], name)[1]
+                v = handle.createVariable(name, code, ("time", "y", "x"),
+                                          fill_value=_fill_value(code))
+                v.setncatts(self._field_attrs(name))
+            # Landlab's description of the raster (landlab.io.netcdf.from_netcdf).
+            landlab = {
+                "shape": ("i4", np.asarray(grid.shape, dtype=np.int32)),
+                "xy_spacing": ("f8", np.asarray([grid.dx, grid.dy], dtype=float)),
+                "xy_of_lower_left": ("f8", np.asarray(grid.xy_of_lower_left, dtype=float)),
+            }
+            for name, (code, values) in landlab.items():
+                handle.createVariable(name, code, ("dim",))[:] = values
+            status = handle.createVariable("status_at_node", "i1", ("node",))
+            status.long_name = "Landlab node status (0 core, 1 fixed value, 4 closed, ...)"
+            status[:] = np.asarray(grid.status_at_node, dtype=np.int8)
+            done = handle.createVariable("complete_slices", "i4", ())
+            done.long_name = "number of time slices completely written"
+            done.assignValue(0)
+
+        self._series = _create_then_open(self.path, build, netCDF4)
+        if self.particles_path is not None:
+            self._particle_vars = self._particle_layout(lava.particles)
+
+            def build_particles(handle):
+                handle.setncatts({
+                    "Conventions": "CF-1.8",
+                    "title": "landlab-lava particle snapshots",
+                    "source": "landlab-lava",
+                    "layout": "contiguous list of observations on dim obs; slice is the "
+                              "index of the time slice in the series file; complete_obs "
+                              "counts the observations of complete slices (read with "
+                              "landlab_lava.io.netcdf.open_particles)",
+                    "series_file": self.path.name,
+                    **self.attrs,
+                })
+                handle.createDimension("obs", None)
+                for name, (code, attrs) in self._particle_vars.items():
+                    v = handle.createVariable(name, code, ("obs",), fill_value=_fill_value(code))
+                    v.setncatts(attrs)
+                for name, text in (("complete_slices", "number of complete time slices"),
+                                   ("complete_obs", "number of observations of the "
+                                                    "complete time slices")):
+                    v = handle.createVariable(name, "i4", ())
+                    v.long_name = text
+                    v.assignValue(0)
+
+            self._particles = _create_then_open(self.particles_path, build_particles, netCDF4)
+
+    def _field_attrs(self, name):
+        attrs = _field_attrs(self.grid, name, self._info or FIELD_ATTRS)
+        if name in STANDARD_NAMES:
+            attrs["standard_name"] = STANDARD_NAMES[name]
+        return attrs
+
+    @staticmethod
+    def _particle_layout(snapshot):
+        layout = {
+            "slice": ("i4", {"long_name": "index of the time slice in the series file"}),
+            "time": ("f8", {"units": "s", "standard_name": "time",
+                            "long_name": "simulated time since the start of the run"}),
+            "particle_id": ("i4", {"long_name": "lasting identity of the particle"}),
+        }
+        for name, var in snapshot.data_vars.items():
+            if var.dims != ("particle",):
+                continue
+            code = _classic_dtype(var.values[:0], name)[1]
+            attrs = {k: v for k, v in var.attrs.items() if isinstance(v, (str, int, float))}
+            if var.dtype == bool:
+                attrs.update({"flag_values": np.array([0, 1], dtype=np.int8),
+                              "flag_meanings": "false true"})
+            layout[name] = (code, attrs)
+        return layout
+
+    def _write_particles(self, snapshot, time):
+        handle = self._particles
+        n = snapshot.sizes.get("particle", 0)
+        start = self._n_obs
+        if n:
+            ids = np.asarray(snapshot["particle"].values)
+            columns = {
+                "slice": np.full(n, self.n_slices, dtype=np.int32),
+                "time": np.full(n, time),
+                "particle_id": _classic_dtype(ids, "particle_id")[0],
+            }
+            for name in self._particle_vars:
+                if name in columns:
+                    continue
+                if name not in snapshot:
+                    raise ValueError(f"particles: the snapshot lacks {name!r}")
+                columns[name] = _classic_dtype(snapshot[name].values, name)[0]
+            for name, values in columns.items():
+                if name != "time":
+                    handle[name][start:start + n] = values
+            handle["time"][start:start + n] = columns["time"]
+        handle.sync()
+        handle["complete_obs"].assignValue(start + n)
+        handle["complete_slices"].assignValue(self.n_slices + 1)
+        handle.sync()
+        self._n_obs = start + n
+
+    def _write_final(self, time):
+        from landlab.io.netcdf import to_netcdf
+
+        tmp = _temporary_sibling(self.final_path, suffix=".nc")
+        try:
+            to_netcdf(self.grid, tmp, include=[f"at_node:{name}" for name in self.fields],
+                      time=time, format="NETCDF4")
+            os.replace(tmp, self.final_path)
+        except BaseException:
+            try:
+                tmp.unlink()
+            except FileNotFoundError:
+                pass
+            raise
+
+
+def _create_then_open(path, build, netCDF4):
+    """Write the empty file under a temporary name, rename it, reopen it."""
+    tmp = _temporary_sibling(path)
+    try:
+        with netCDF4.Dataset(tmp, "w", format=FORMAT) as handle:
+            build(handle)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except FileNotFoundError:
+            pass
+        raise
+    return netCDF4.Dataset(path, "a")
+
+
+def _complete(ds, name, dim):
+    """``ds`` with dimension ``dim`` cut to the scalar ``name``'s count."""
+    if name not in ds:
+        return ds
+    count = int(ds[name].values)
+    if ds.sizes.get(dim, 0) > count:
+        ds = ds.isel({dim: slice(0, count)})
+    return ds
+
+
+def open_output(path):
+    """Open a time series written by :class:`NetCDFWriter`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The series file (``<stem>.nc``).
+
+    Returns
+    -------
+    xarray.Dataset
+        Opened lazily (close it, or use it in a ``with`` block), with the
+        ``time`` dimension cut to the slices completely written: a run
+        killed while writing a slice leaves that slice out.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no file at ``path``.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such file: {str(path)!r}")
+    ds = xr.open_dataset(path)
+    return _complete(ds, "complete_slices", "time")
+
+
+def open_particles(path, slice=None):
+    """Open the particle snapshots written by :class:`NetCDFWriter`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The particle file (``<stem>_particles.nc``), or the series file
+        (``<stem>.nc``), whose sibling is then opened.
+    slice : int, optional
+        The index of a time slice (negative counts from the end). By
+        default all observations are returned.
+
+    Returns
+    -------
+    xarray.Dataset
+        With ``slice=None``: every complete observation on dim ``obs``.
+        With a slice: that slice in the layout of
+        :attr:`LavaFlow.particles` (dim ``particle``, coordinate the
+        particle ids, booleans as booleans, attribute ``time``), loaded in
+        memory.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    IndexError
+        If ``slice`` is out of range.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.stem.endswith("_particles"):
+        path = sibling_paths(path)["particles"]
+    if not path.is_file():
+        raise FileNotFoundError(f"no such file: {str(path)!r}")
+    ds = _complete(xr.open_dataset(path), "complete_obs", "obs")
+    if slice is None:
+        return ds
+    with ds:
+        n_slices = int(ds["complete_slices"].values)
+        k = int(slice)
+        if k < 0:
+            k += n_slices
+        if not 0 <= k < n_slices:
+            raise IndexError(f"slice {slice} is out of range: the file has {n_slices} slices")
+        rows = np.flatnonzero(ds["slice"].values == k)
+        part = ds.isel(obs=rows).load()
+    times = part["time"].values
+    ids = part["particle_id"].values.astype(np.int64)
+    data = {}
+    for name, var in part.data_vars.items():
+        if var.dims != ("obs",) or name in ("slice", "time", "particle_id"):
+            continue
+        values = var.values
+        attrs = dict(var.attrs)
+        if attrs.pop("flag_meanings", None) == "false true":
+            attrs.pop("flag_values", None)
+            values = values.astype(bool)
+        data[name] = ("particle", values, attrs)
+    time = float(times[0]) if times.size else float("nan")
+    return xr.Dataset(data, coords={"particle": ids}, attrs={"time": time, "slice": k})
