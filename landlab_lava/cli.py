@@ -7,6 +7,13 @@ demo
     (:func:`landlab_lava.scenes.synthetic_volcano`), then write the grid
     fields to ``<output-dir>/demo.nc`` and a map to
     ``<output-dir>/demo_thickness.png``.
+run SCENE.toml
+    Run a scene file (:mod:`landlab_lava.scene_file`) with a progress bar,
+    writing the netCDF time series (:mod:`landlab_lava.io.netcdf`) every
+    output interval and PNG maps of the last slice at the end.
+render OUTPUT.nc
+    Draw PNG maps of the last slice of a time series and a GIF of the lava
+    thickness over time, next to the file.
 
 Errors from bad options end the program with a one-line message on stderr
 and a non-zero exit status, without a traceback (``--traceback`` shows it).
@@ -45,6 +52,13 @@ DEMO_SCENE = {"crater_radius": 40.0, "crater_depth": 4.0}
 #: Output file names inside ``--output-dir``.
 DEMO_NETCDF = "demo.nc"
 DEMO_MAP = "demo_thickness.png"
+# --- run and render -----------------------------------------------------------
+#: Wall seconds between two refreshes of the progress bar of ``run``.
+RUN_REFRESH = 0.2
+#: Frames per second of the GIF of ``render``.
+RENDER_FPS = 5.0
+#: Most frames in the GIF of ``render``.
+RENDER_MAX_FRAMES = 100
 # -----------------------------------------------------------------------------
 
 
@@ -67,6 +81,17 @@ def _positive_float(text):
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not (math.isfinite(value) and value > 0.0):
         raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return value
+
+
+def _positive_int(text):
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
     return value
 
 
@@ -117,6 +142,48 @@ def build_parser():
         "--no-progress", action="store_true", help="do not show the progress bar"
     )
     demo.set_defaults(func=run_demo)
+
+    run = commands.add_parser(
+        "run",
+        help="run a scene file: netCDF time series and PNG maps",
+        description=(
+            "Run the lava flow a TOML scene file describes, writing the grid fields "
+            "to a netCDF time series every output interval (and particle snapshots "
+            "if [run] particles = true), then PNG maps of lava thickness, surface "
+            "temperature and arrival time next to it."
+        ),
+    )
+    run.add_argument("scene", type=Path, metavar="SCENE.toml", help="the scene file")
+    run.add_argument(
+        "--output", type=Path, default=None, metavar="PATH.nc",
+        help="the netCDF time series to write (default: [run] output of the scene)",
+    )
+    run.add_argument(
+        "--no-progress", action="store_true", help="do not show the progress bar"
+    )
+    run.add_argument("--no-maps", action="store_true", help="do not draw the PNG maps")
+    run.set_defaults(func=run_scene)
+
+    render = commands.add_parser(
+        "render",
+        help="draw maps and an animation of a netCDF time series",
+        description=(
+            "Draw PNG maps of lava thickness, surface temperature and arrival time "
+            "at the last slice of a time series written by 'landlab-lava run', and "
+            "a GIF of the thickness over time, next to the file."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    render.add_argument("output", type=Path, metavar="OUTPUT.nc", help="the time series")
+    render.add_argument(
+        "--fps", type=_positive_float, default=RENDER_FPS, help="frames per second of the GIF"
+    )
+    render.add_argument(
+        "--max-frames", type=_positive_int, default=RENDER_MAX_FRAMES, metavar="N",
+        help="at most N frames in the GIF (slices are subsampled)",
+    )
+    render.add_argument("--no-animation", action="store_true", help="only the PNG maps")
+    render.set_defaults(func=run_render)
     return parser
 
 
@@ -244,6 +311,149 @@ def run_demo(args, out=None):
         f"{particle_steps / wall if wall > 0 else float('nan'):.0f} particle-steps/s",
         file=out,
     )
+    return 0
+
+
+class _Progress:
+    """The progress bar of ``run``: simulated seconds, particles, steps/s."""
+
+    def __init__(self, lava, total, desc, disable):
+        from tqdm import tqdm
+
+        self.lava = lava
+        self.start = time.perf_counter()
+        self.last = -math.inf
+        self.steps0 = lava.stats.get("steps", 0)
+        self.bar = tqdm(total=total, desc=desc, unit="s", disable=disable,
+                        dynamic_ncols=True,
+                        bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s simulated "
+                                   "[{elapsed}<{remaining}{postfix}]")
+
+    def __call__(self, solver=None):
+        now = time.perf_counter()
+        if now - self.last >= RUN_REFRESH:
+            self.refresh(getattr(solver, "time", None))
+
+    def refresh(self, simulated=None):
+        now = time.perf_counter()
+        self.last = now
+        simulated = self.lava.time if simulated is None else float(simulated)
+        stats = self.lava.stats
+        elapsed = now - self.start
+        steps = stats.get("steps", 0) - self.steps0
+        rate = steps / elapsed if elapsed > 0 else 0.0
+        self.bar.set_postfix(particles=stats.get("n_particles", 0),
+                             steps_s=f"{rate:.0f}", refresh=False)
+        self.bar.update(min(simulated, self.bar.total) - self.bar.n)
+
+    def close(self):
+        self.refresh()
+        self.bar.close()
+
+
+def run_scene(args, out=None):
+    """Run the ``run`` subcommand: a scene file, its time series and maps.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``scene``, ``output`` (or None), ``no_progress`` and ``no_maps``.
+    out : file, optional
+        Where the report goes; by default ``sys.stdout``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    from landlab_lava.io.netcdf import NetCDFWriter
+    from landlab_lava.io.render import render_maps
+    from landlab_lava.scene_file import build_scene
+
+    out = sys.stdout if out is None else out
+    start = time.perf_counter()
+    grid, lava, settings = build_scene(args.scene)
+    output = Path(args.output) if args.output is not None else settings.output
+    if output.suffix != ".nc":
+        raise CLIError(f"--output: expected a path ending in .nc, got {str(output)!r}")
+    try:
+        output.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise CLIError(f"output: cannot create {str(output.parent)!r}: {error.strerror}") from error
+
+    writer = NetCDFWriter(
+        output, grid, particles=settings.particles,
+        attrs={"title": settings.title, "scene_file": settings.scene.name,
+               "history": f"{PROG} run {settings.scene.name}"},
+    )
+    times = settings.output_times
+    progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
+    try:
+        with writer:
+            writer.write(lava)
+            for target in times[1:]:
+                lava.run_one_step(target - lava.time, progress=progress)
+                writer.write(lava)
+                progress.refresh()
+    finally:
+        progress.close()
+    run_wall = time.perf_counter() - start
+
+    written = [writer.path]
+    if writer.final_path is not None:
+        written.append(writer.final_path)
+    if writer.particles_path is not None:
+        written.append(writer.particles_path)
+    if not args.no_maps:
+        written += render_maps(writer.path)
+    wall = time.perf_counter() - start
+    stats = lava.stats
+    for path in written:
+        print(f"wrote {path}", file=out)
+    particle_steps = _particle_steps(stats)
+    solver_wall = float(stats.get("wall_time", run_wall)) or run_wall
+    print(
+        f"{writer.n_slices} slices to t = {lava.time:g} s, {stats.get('n_particles', 0)} "
+        f"particles, {stats.get('steps', 0)} steps, {wall:.1f} s wall time "
+        f"({run_wall:.1f} s to run), "
+        f"{particle_steps / solver_wall if solver_wall > 0 else float('nan'):.0f} "
+        "particle-steps/s",
+        file=out,
+    )
+    return 0
+
+
+def run_render(args, out=None):
+    """Run the ``render`` subcommand: maps and a GIF of a time series.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``output`` (the series file), ``fps``, ``max_frames`` and
+        ``no_animation``.
+    out : file, optional
+        Where the report goes; by default ``sys.stdout``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    from landlab_lava.io.render import render_animation, render_maps
+
+    out = sys.stdout if out is None else out
+    path = Path(args.output)
+    if not path.is_file():
+        raise CLIError(f"{str(path)!r}: no such file")
+    try:
+        written = render_maps(path)
+        if not args.no_animation:
+            written.append(render_animation(path, fps=args.fps, max_frames=args.max_frames))
+    except (OSError, KeyError, RuntimeError) as error:
+        raise CLIError(f"{path.name}: cannot read it as a landlab-lava time series "
+                       f"({error})") from error
+    for item in written:
+        print(f"wrote {item}", file=out)
     return 0
 
 

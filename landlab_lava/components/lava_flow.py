@@ -6,6 +6,9 @@ the solver in :mod:`landlab_lava.sph` and writes the results to node fields.
 """
 import math
 import numbers
+import os
+import pickle
+import tempfile
 
 import numpy as np
 import xarray as xr
@@ -264,6 +267,12 @@ class LavaFlow(Component):
         if not isinstance(update_topography, bool):
             raise ValueError(f"update_topography must be True or False, got {update_topography!r}")
 
+        self._settings = dict(
+            vents=vents, particle_spacing=particle_spacing, density=density,
+            rheology=rheology, thermal=thermal if thermal is not None else False,
+            method=method, sound_speed=sound_speed, slip_length=slip_length,
+            update_topography=update_topography, arrival_thickness=arrival_thickness,
+            gravity=gravity)
         super().__init__(grid)
         self.initialize_output_fields()
         for name in ("lava_surface__temperature", "lava__mean_temperature",
@@ -443,6 +452,66 @@ class LavaFlow(Component):
         if self._update_topography:
             at["topographic__elevation"] += solid - self._deposited
             self._deposited = solid
+
+    # --------------------------------------------------------- checkpoints
+    CHECKPOINT_VERSION = 1
+
+    def save_checkpoint(self, path):
+        """Save everything needed to continue this run to ``path``.
+
+        The file (a pickle: load only checkpoints you trust) is written to a
+        temporary name beside ``path`` and renamed, so an interruption never
+        leaves a half-written checkpoint. Vents whose effusion rate is a
+        function must be picklable (a module-level function, not a lambda).
+        """
+        fields = {name: np.array(self._grid.at_node[name]) for name in self._info}
+        state = {
+            "version": self.CHECKPOINT_VERSION,
+            "settings": self._settings,
+            "solver": self._solver.checkpoint(),
+            "fields": fields,
+            "deposited": self._deposited.copy(),
+            "grid_shape": tuple(self._grid.shape),
+        }
+        path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(prefix=".checkpoint-", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as stream:
+                pickle.dump(state, stream, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)
+        except Exception:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
+
+    @classmethod
+    def from_checkpoint(cls, grid, path):
+        """Continue a run saved by :meth:`save_checkpoint` on ``grid``.
+
+        ``grid`` must have the shape and spacing of the original one and a
+        ``topographic__elevation`` field; the lava fields (and, with
+        ``update_topography``, the elevation) are restored from the file.
+        A run continued this way gives the same results, bit for bit, as
+        one never interrupted.
+        """
+        with open(path, "rb") as stream:
+            state = pickle.load(stream)
+        if not isinstance(state, dict) or state.get("version") != cls.CHECKPOINT_VERSION:
+            raise ValueError(f"path {os.fspath(path)!r} is not a LavaFlow checkpoint "
+                             f"of version {cls.CHECKPOINT_VERSION}")
+        if tuple(grid.shape) != state["grid_shape"]:
+            raise ValueError(f"grid has shape {tuple(grid.shape)}, the checkpoint "
+                             f"{state['grid_shape']}")
+        if state["settings"]["update_topography"]:
+            grid.at_node["topographic__elevation"][:] = (
+                state["fields"]["topographic__elevation"] - state["deposited"])
+        lava = cls(grid, **state["settings"])
+        lava._solver.restore(state["solver"])
+        for name, values in state["fields"].items():
+            grid.at_node[name][:] = values
+        lava._deposited = state["deposited"].copy()
+        return lava
 
     # ----------------------------------------------------------- properties
     @property

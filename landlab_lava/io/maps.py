@@ -209,6 +209,9 @@ def plot_lava_map(
     cmap="inferno",
     attrs=None,
     dpi=150,
+    where=None,
+    vmin=None,
+    vmax=None,
 ):
     """Map of a lava field over the hillshaded topography.
 
@@ -234,6 +237,13 @@ def plot_lava_map(
         for the colour bar's label.
     dpi : int, optional
         Resolution of the saved PNG.
+    where : array_like of bool, optional
+        The nodes to colour (node order or the grid's shape); by default
+        those where ``field`` is > 0. Pass ``np.isfinite(values)`` for a
+        field such as an arrival time, whose 0 is a value.
+    vmin, vmax : float, optional
+        Range of the colour map; by default that of the coloured values
+        (from 0 for a field in m).
 
     Returns
     -------
@@ -270,13 +280,21 @@ def plot_lava_map(
         interpolation="nearest",
     )
 
-    lava = np.ma.masked_where(~(values > 0.0), values)
-    if lava.count():
-        vmin, vmax = float(lava.min()), float(lava.max())
-        if meta["units"] == "m" or vmax <= vmin:
-            vmin = 0.0  # thicknesses read from zero
+    if where is None:
+        shown = values > 0.0
     else:
-        vmin, vmax = 0.0, 1.0
+        shown = np.asarray(where, dtype=bool).reshape(values.shape) & np.isfinite(values)
+    lava = np.ma.masked_where(~shown, values)
+    if lava.count():
+        low, high = float(lava.min()), float(lava.max())
+        if meta["units"] == "m" or high <= low:
+            low = min(0.0, low)  # thicknesses read from zero
+    else:
+        low, high = 0.0, 1.0
+    vmin = low if vmin is None else float(vmin)
+    vmax = high if vmax is None else float(vmax)
+    if not vmax > vmin:
+        vmax = vmin + 1.0
     image = ax.imshow(
         lava, cmap=cmap, vmin=vmin, vmax=vmax, origin="lower", extent=extent,
         interpolation="nearest", alpha=0.9,

@@ -101,3 +101,19 @@ class Particles:
     def state(self):
         """A dict copy of the live particle arrays (for checkpoints, tests)."""
         return {name: arr[: self._n].copy() for name, arr in self._data.items()}
+
+    def checkpoint(self):
+        """Everything needed to restore these particles exactly."""
+        return {"arrays": self.state(), "next_ident": self._next_ident}
+
+    @classmethod
+    def from_checkpoint(cls, saved):
+        """Particles restored from :meth:`checkpoint`."""
+        arrays = saved["arrays"]
+        n = arrays["x"].shape[0]
+        new = cls(capacity=max(n, 1024))
+        for name, values in arrays.items():
+            new._data[name][:n] = values
+        new._n = n
+        new._next_ident = int(saved["next_ident"])
+        return new

@@ -298,6 +298,39 @@ class WCSPHSolver:
         finally:
             self.wall_time += _time.perf_counter() - start
 
+    #: Counters and scalars that make up the solver's state with the particles.
+    _STATE = ("time", "steps", "particle_steps", "last_dt", "last_limit",
+              "added_count", "lost_count", "solidified_count", "wall_time",
+              "n_capped", "surface_age", "sound_speed")
+
+    def checkpoint(self):
+        """The solver's state (particles, counters, ground with deposits,
+        vent bookkeeping) as plain Python and NumPy objects."""
+        return {
+            "scalars": {name: getattr(self, name) for name in self._STATE},
+            "particles": self.particles.checkpoint(),
+            "solid": self.solid.checkpoint(),
+            "ground": self.terrain.ground.copy(),
+            "emitters": [(e.erupted_volume, e.emitted) for e in self.emitters],
+        }
+
+    def restore(self, saved):
+        """Put back a state from :meth:`checkpoint` (same terrain shape, vents)."""
+        if len(saved["emitters"]) != len(self.emitters):
+            raise ValueError(f"vents: the checkpoint has {len(saved['emitters'])} vents, "
+                             f"this run has {len(self.emitters)}")
+        if saved["ground"].shape != self.terrain.ground.shape:
+            raise ValueError("grid: the checkpoint was made on a grid of shape "
+                             f"{saved['ground'].shape}, not {self.terrain.ground.shape}")
+        for name, value in saved["scalars"].items():
+            setattr(self, name, value)
+        self.particles = Particles.from_checkpoint(saved["particles"])
+        self.solid = Particles.from_checkpoint(saved["solid"])
+        self.terrain.ground[...] = saved["ground"]
+        for emitter, (volume, emitted) in zip(self.emitters, saved["emitters"]):
+            emitter.erupted_volume = volume
+            emitter.emitted = emitted
+
     @property
     def erupted_volume(self):
         """Volume the vents have erupted (m3)."""

@@ -1,0 +1,642 @@
+"""Scene files: a lava-flow run described in TOML.
+
+A scene file has these tables (every key is checked; an unknown key, a
+value of the wrong type or a missing DEM file is a :class:`SceneError`
+whose message names the file and the key)::
+
+    title = "Lava from the crater of a small cone"   # optional
+    description = "..."                              # optional
+
+    [dem]
+    kind = "cone"            # "cone" | "esri_ascii" | "netcdf" | "sample"
+    # cone: the keyword arguments of landlab_lava.scenes.synthetic_volcano
+    shape = [41, 41]         # node rows, columns
+    spacing = 10.0           # m
+    height = 100.0           # m
+    # esri_ascii: path = "dem.asc", nodata = -9999 (default: the file's NODATA_VALUE)
+    # netcdf:     path = "dem.nc", variable = "topographic__elevation"
+    # sample:     name = "jacksboro_fault_dem.npz" (matplotlib's sample DEM)
+    # any kind:   window = [[x0, x1], [y0, y1]] (m): keep only these nodes
+    #             boundaries = "open" | "closed" (the perimeter nodes)
+
+    [[vents]]                # any number of vents
+    x = "crater"             # m, or "crater" (cone only) or "summit" (highest core node)
+    y = "crater"
+    effusion_rate = 20.0     # m3/s, or [[t0, q0], [t1, q1], ...] piecewise linear in time
+    temperature = 1150.0     # degC
+    radius = 5.0             # m
+    start = 0.0              # s
+    stop = 20.0              # s
+
+    [rheology]
+    law = "vft_basalt"       # "newtonian" | "vft_basalt" | "vft" | "dragoni" | "stora1999"
+    # then the law's parameters, e.g. viscosity = 1e4 for "newtonian";
+    # A, B, C for "vft"; max_viscosity for any
+
+    [thermal]
+    enabled = true           # false: isothermal
+    # then any parameter of landlab_lava.Thermal, e.g. emissivity = 0.95
+
+    [run]
+    duration = 30.0          # s of simulated time (required)
+    output_interval = 5.0    # s between slices of the netCDF time series
+    output = "cone_output/cone.nc"
+    particles = false        # also write particle snapshots
+    particle_spacing = 2.0   # m, and any other keyword of LavaFlow:
+    # density, sound_speed, slip_length, update_topography, arrival_thickness, ...
+
+    [[lava]]                 # optional resting lava, as LavaFlow.add_lava
+    x = 100.0                # a cylinder: x, y, radius, height ...
+    y = 100.0
+    radius = 10.0
+    height = 2.0
+    temperature = 1150.0
+    # ... or a block: box = [[x0, x1], [y0, y1]], height = 2.0
+
+Paths in ``[dem]`` are relative to the scene file's folder; ``[run] output``
+is relative to the current folder (default ``<stem>_output/<stem>.nc``,
+``<stem>`` the scene file's name without ``.toml``).
+
+Functions
+---------
+load_scene
+    Read and check a scene file; return its tables, with defaults filled in.
+build_scene
+    Build the grid and the :class:`~landlab_lava.LavaFlow` of a scene file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+import numbers
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["SceneError", "RunSettings", "load_scene", "build_scene", "DEM_KINDS",
+           "RHEOLOGY_LAWS"]
+
+#: The kinds of ``[dem]``.
+DEM_KINDS = ("cone", "esri_ascii", "netcdf", "sample")
+
+#: The laws of ``[rheology]``.
+RHEOLOGY_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni", "stora1999")
+
+_TOP_LEVEL = ("title", "description", "dem", "vents", "rheology", "thermal", "run", "lava")
+_REQUIRED = object()
+
+
+class SceneError(ValueError):
+    """A scene file that cannot be run; the message names the file and the key."""
+
+
+@dataclasses.dataclass
+class RunSettings:
+    """How to run a scene, from its ``[run]`` table.
+
+    Attributes
+    ----------
+    scene : pathlib.Path
+        The scene file.
+    title : str
+        The scene's title (its file name if it has none).
+    duration : float
+        Simulated time to run (s).
+    output_interval : float
+        Simulated time between slices of the time series (s).
+    output : pathlib.Path
+        The netCDF time series to write.
+    particles : bool
+        Whether to write particle snapshots too.
+    """
+
+    scene: Path
+    title: str
+    duration: float
+    output_interval: float
+    output: Path
+    particles: bool
+
+    @property
+    def output_times(self):
+        """The times (s) of the slices: 0, every interval, and the end.
+
+        Examples
+        --------
+        >>> from pathlib import Path
+        >>> RunSettings(Path("a.toml"), "a", 2.5, 1.0, Path("a.nc"), False).output_times
+        [0.0, 1.0, 2.0, 2.5]
+        """
+        n = int(math.floor(self.duration / self.output_interval + 1e-9))
+        times = [k * self.output_interval for k in range(n + 1)]
+        if self.duration - times[-1] > 1e-9 * max(1.0, self.duration):
+            times.append(self.duration)
+        return times
+
+
+# ----------------------------------------------------------------- checking
+def _describe(value):
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return f"a list {value!r}" if len(repr(value)) < 60 else "a list"
+    return repr(value)
+
+
+class _Table:
+    """One table of the scene file, with the checks of its values."""
+
+    def __init__(self, file, label, data):
+        self.file = file
+        self.label = label
+        if not isinstance(data, dict):
+            self.fail(None, "must be a table", data)
+        self.data = data
+
+    def where(self, key):
+        return f"{self.label} {key}" if key is not None else self.label
+
+    def fail(self, key, what, value=_REQUIRED):
+        got = "" if value is _REQUIRED else f", got {_describe(value)}"
+        raise SceneError(f"{self.file}: {self.where(key)} {what}{got}")
+
+    def only(self, known):
+        known = list(known)
+        for key in self.data:
+            if key not in known:
+                hint = f" (known keys: {', '.join(known)})" if known else ""
+                raise SceneError(f"{self.file}: {self.where(key)} is an unknown key{hint}")
+
+    def has(self, key):
+        return key in self.data
+
+    def _get(self, key, default):
+        if key in self.data:
+            return True, self.data[key]
+        if default is _REQUIRED:
+            raise SceneError(f"{self.file}: {self.where(key)} is missing")
+        return False, default
+
+    def number(self, key, default=_REQUIRED, low=None, inclusive=False):
+        given, value = self._get(key, default)
+        if not given:
+            return value
+        bound = "" if low is None else f" {'>=' if inclusive else '>'} {low:g}"
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
+                math.isfinite(value)):
+            self.fail(key, f"must be a number{bound}", value)
+        if low is not None and not (value >= low if inclusive else value > low):
+            self.fail(key, f"must be a number{bound}", value)
+        return float(value)
+
+    def integer(self, key, default=_REQUIRED):
+        given, value = self._get(key, default)
+        if given and (isinstance(value, bool) or not isinstance(value, int)):
+            self.fail(key, "must be an integer", value)
+        return value
+
+    def boolean(self, key, default=_REQUIRED):
+        given, value = self._get(key, default)
+        if given and not isinstance(value, bool):
+            self.fail(key, "must be true or false", value)
+        return value
+
+    def string(self, key, default=_REQUIRED, choices=None):
+        given, value = self._get(key, default)
+        if not given:
+            return value
+        if not isinstance(value, str):
+            self.fail(key, "must be a string", value)
+        if choices is not None and value not in choices:
+            self.fail(key, f"must be one of {', '.join(map(repr, choices))}", value)
+        return value
+
+    def pairs(self, key, what, default=_REQUIRED, min_length=1):
+        """A list of pairs of numbers, e.g. ``[[x0, x1], [y0, y1]]``."""
+        given, value = self._get(key, default)
+        if not given:
+            return value
+        ok = isinstance(value, list) and len(value) >= min_length and all(
+            isinstance(p, list) and len(p) == 2 and all(
+                isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+                for v in p)
+            for p in value)
+        if not ok:
+            self.fail(key, f"must be {what}", value)
+        return [(float(a), float(b)) for a, b in value]
+
+    def call(self, key, function, *args, **kwargs):
+        """Call ``function``; a ValueError it raises names this table."""
+        try:
+            return function(*args, **kwargs)
+        except ValueError as error:
+            message = " ".join(str(error).split())
+            raise SceneError(f"{self.file}: {self.where(key)}: {message}") from None
+
+
+def _parameters(function, skip=()):
+    """Keyword parameters of a callable and their defaults."""
+    out = {}
+    for name, p in inspect.signature(function).parameters.items():
+        if name in ("self",) or name in skip or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            continue
+        out[name] = p.default
+    return out
+
+
+def _typed(table, key, default):
+    """Read ``key`` with the type its default value implies."""
+    if isinstance(default, bool):
+        return table.boolean(key)
+    if isinstance(default, str):
+        return table.string(key)
+    if isinstance(default, int) and not isinstance(default, float):
+        return table.integer(key)
+    return table.number(key)
+
+
+def _read_parameters(table, parameters):
+    """Every key of ``table`` found in ``parameters``, type-checked."""
+    values = {}
+    for key, default in parameters.items():
+        if table.has(key):
+            values[key] = _typed(table, key, default)
+    return values
+
+
+# ------------------------------------------------------------------ loading
+def _read_toml(path):
+    path = Path(path)
+    name = path.name
+    try:
+        with open(path, "rb") as stream:
+            data = tomllib.load(stream)
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a folder, not a scene file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise SceneError(f"{name}: not valid TOML: {error}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{name}: not valid TOML: not UTF-8 text") from None
+    return data
+
+
+def _load_dem(file, table, folder):
+    from .scenes import synthetic_volcano
+
+    kind = table.string("kind", choices=DEM_KINDS)
+    common = ["kind", "window", "boundaries"]
+    if kind == "cone":
+        cone = _parameters(synthetic_volcano)
+        table.only(common + list(cone))
+        kwargs = {}
+        for key, default in cone.items():
+            if not table.has(key):
+                continue
+            if key == "shape":
+                value = table.data[key]
+                if not (isinstance(value, list) and len(value) == 2 and all(
+                        isinstance(v, int) and not isinstance(v, bool) for v in value)):
+                    table.fail(key, "must be a list of two integers [rows, columns]", value)
+                kwargs[key] = tuple(value)
+            elif key == "seed":
+                kwargs[key] = table.integer(key)
+            else:
+                kwargs[key] = table.number(key)
+        grid, crater = table.call(None, synthetic_volcano, **kwargs)
+        source = "synthetic cone"
+    elif kind == "esri_ascii":
+        table.only(common + ["path", "nodata"])
+        path = _dem_path(table, folder)
+        nodata = table.number("nodata", None)
+        from .io.dem import read_esri_ascii
+
+        grid = table.call("path", read_esri_ascii, path, nodata=nodata)
+        crater, source = None, str(path)
+    elif kind == "netcdf":
+        table.only(common + ["path", "variable"])
+        path = _dem_path(table, folder)
+        variable = table.string("variable", "topographic__elevation")
+        from .io.dem import read_netcdf_dem
+
+        grid = table.call("path", read_netcdf_dem, path, variable=variable)
+        crater, source = None, str(path)
+    else:
+        from .io.dem import SAMPLE_DEM, read_sample_dem
+
+        table.only(common + ["name"])
+        name = table.string("name", SAMPLE_DEM)
+        try:
+            grid = read_sample_dem(name)
+        except (FileNotFoundError, KeyError, ValueError) as error:
+            table.fail("name", f"is not a usable matplotlib sample DEM ({error})", name)
+        crater, source = None, f"matplotlib sample data {name}"
+    if table.has("window"):
+        from .io.dem import crop_grid
+
+        window = table.pairs("window", "[[x0, x1], [y0, y1]] in m", min_length=2)
+        if len(window) != 2 or not (window[0][1] > window[0][0] and window[1][1] > window[1][0]):
+            table.fail("window", "must be [[x0, x1], [y0, y1]] with x1 > x0 and y1 > y0",
+                       table.data["window"])
+        grid = table.call("window", crop_grid, grid, window)
+    boundaries = table.string("boundaries", "open", choices=("open", "closed"))
+    if boundaries == "closed":
+        grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    return grid, crater, source
+
+
+def _dem_path(table, folder):
+    text = table.string("path")
+    path = Path(text).expanduser()
+    if not path.is_absolute():
+        path = folder / path
+    if not path.is_file():
+        table.fail("path", f"names no file ({str(path)!r} does not exist)", text)
+    return path
+
+
+def _position(table, key, grid, crater):
+    value = table.data.get(key, _REQUIRED)
+    if isinstance(value, str):
+        if value == "crater":
+            if crater is None:
+                table.fail(key, "= 'crater' needs [dem] kind = 'cone'", value)
+            return crater[0 if key == "x" else 1]
+        if value == "summit":
+            return _summit(grid)[0 if key == "x" else 1]
+        table.fail(key, "must be a number (m), 'crater' or 'summit'", value)
+    return table.number(key)
+
+
+def _summit(grid):
+    from landlab.grid.nodestatus import NodeStatus
+
+    z = np.asarray(grid.at_node["topographic__elevation"], dtype=float)
+    core = np.flatnonzero(grid.status_at_node == NodeStatus.CORE)
+    node = core[np.argmax(z[core])]
+    return float(grid.x_of_node[node]), float(grid.y_of_node[node])
+
+
+def _hydrograph(points):
+    """A piecewise-linear effusion rate through ``points`` (zero outside)."""
+    t = np.array([p[0] for p in points])
+    q = np.array([p[1] for p in points])
+
+    def effusion_rate(time):
+        return float(np.interp(time, t, q, left=0.0, right=0.0))
+
+    effusion_rate.points = [tuple(p) for p in points]
+    return effusion_rate
+
+
+def _load_vents(file, entries, grid, crater):
+    from .sph.sources import Vent
+
+    if not isinstance(entries, list):
+        raise SceneError(f"{file}: vents must be an array of tables [[vents]], "
+                         f"got {_describe(entries)}")
+    keys = ["x", "y", "effusion_rate", "temperature", "radius", "start", "stop"]
+    vents = []
+    for k, entry in enumerate(entries):
+        table = _Table(file, f"[[vents]] #{k + 1}", entry)
+        table.only(keys)
+        kwargs = {"x": _position(table, "x", grid, crater),
+                  "y": _position(table, "y", grid, crater)}
+        rate = table.data.get("effusion_rate", _REQUIRED)
+        if isinstance(rate, list):
+            points = table.pairs("effusion_rate", "a number (m3/s) or a list of "
+                                 "[time, rate] pairs", min_length=2)
+            times = [p[0] for p in points]
+            if any(b <= a for a, b in zip(times, times[1:])) or any(p[1] < 0 for p in points):
+                table.fail("effusion_rate", "pairs [time, rate] must have increasing times "
+                           "and rates >= 0", rate)
+            kwargs["effusion_rate"] = _hydrograph(points)
+        else:
+            kwargs["effusion_rate"] = table.number("effusion_rate", low=0, inclusive=True)
+        for key, low, inclusive in (("temperature", -273.15, False), ("radius", 0, False),
+                                    ("start", None, False), ("stop", None, False)):
+            if table.has(key):
+                kwargs[key] = table.number(key, low=low, inclusive=inclusive)
+        vents.append(table.call(None, Vent, **kwargs))
+    return vents
+
+
+def _rheology_class(law):
+    from . import rheology
+
+    return {
+        "newtonian": rheology.Newtonian,
+        "vft_basalt": rheology.VFT.basalt,
+        "vft": rheology.VFT,
+        "dragoni": rheology.Dragoni,
+        "stora1999": rheology.Stora1999,
+    }[law]
+
+
+def _load_rheology(file, data):
+    table = _Table(file, "[rheology]", data)
+    law = table.string("law", "vft_basalt", choices=RHEOLOGY_LAWS)
+    build = _rheology_class(law)
+    parameters = _parameters(build, skip=("second_moment", "density"))
+    table.only(["law"] + list(parameters))
+    kwargs = _read_parameters(table, parameters)
+    for key, default in parameters.items():
+        if default is inspect.Parameter.empty and key not in kwargs:
+            table.fail(key, f"is missing (law = {law!r} needs {', '.join(parameters)})")
+    return table.call(None, build, **kwargs), law
+
+
+def _load_thermal(file, data):
+    from .thermal import Thermal
+
+    table = _Table(file, "[thermal]", data)
+    parameters = _parameters(Thermal)
+    table.only(["enabled"] + list(parameters))
+    enabled = table.boolean("enabled", True)
+    kwargs = _read_parameters(table, parameters)
+    thermal = table.call(None, Thermal, **kwargs)
+    return thermal if enabled else False
+
+
+def _lava_flow_parameters():
+    from .components.lava_flow import LavaFlow
+
+    return _parameters(LavaFlow, skip=("grid", "vents", "rheology", "thermal"))
+
+
+def _load_run(file, data, scene_path):
+    table = _Table(file, "[run]", data)
+    component = _lava_flow_parameters()
+    own = ["duration", "output_interval", "output", "particles"]
+    table.only(own + list(component))
+    duration = table.number("duration", low=0)
+    interval = table.number("output_interval", duration, low=0)
+    stem = scene_path.stem
+    output = Path(table.string("output", f"{stem}_output/{stem}.nc")).expanduser()
+    if output.suffix != ".nc":
+        table.fail("output", "must be a path ending in .nc", str(output))
+    particles = table.boolean("particles", False)
+    kwargs = {}
+    for key, default in component.items():
+        if not table.has(key):
+            continue
+        if isinstance(default, (bool, str)):
+            kwargs[key] = _typed(table, key, default)
+        else:
+            zero_ok = isinstance(default, numbers.Real) and default == 0
+            kwargs[key] = table.number(key, low=0, inclusive=zero_ok)
+    return duration, interval, output, particles, kwargs
+
+
+def _load_lava(file, entries):
+    if not isinstance(entries, list):
+        raise SceneError(f"{file}: lava must be an array of tables [[lava]], "
+                         f"got {_describe(entries)}")
+    blocks = []
+    for k, entry in enumerate(entries):
+        table = _Table(file, f"[[lava]] #{k + 1}", entry)
+        if table.has("box"):
+            table.only(["box", "height", "temperature"])
+            box = table.pairs("box", "[[x0, x1], [y0, y1]] in m", min_length=2)
+            if len(box) != 2:
+                table.fail("box", "must be [[x0, x1], [y0, y1]] in m", table.data["box"])
+            kwargs = {"box": (box[0], box[1], table.number("height", low=0))}
+        else:
+            table.only(["x", "y", "radius", "height", "temperature"])
+            kwargs = {key: table.data.get(key) for key in ("x", "y")}
+            kwargs["radius"] = table.number("radius", low=0)
+            kwargs["height"] = table.number("height", low=0)
+        if table.has("temperature"):
+            kwargs["temperature"] = table.number("temperature", low=-273.15)
+        blocks.append((table, kwargs))
+    return blocks
+
+
+def load_scene(path):
+    """Read and check a scene file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        ``grid`` (a RasterModelGrid with ``topographic__elevation``),
+        ``vents`` (list of Vent), ``rheology``, ``rheology_law``,
+        ``thermal`` (a Thermal or False), ``lava_flow`` (the other keyword
+        arguments of LavaFlow), ``lava`` (list of ``(table, kwargs)`` for
+        ``add_lava``), ``settings`` (:class:`RunSettings`) and
+        ``dem_source`` (str).
+
+    Raises
+    ------
+    SceneError
+        If the file is missing, is not TOML, has an unknown key, a value of
+        the wrong type or out of range, or names a DEM file that does not
+        exist. The message names the file and the key.
+    """
+    path = Path(path)
+    file = path.name
+    data = _read_toml(path)
+    top = _Table(file, "the scene", data)
+    for key in data:
+        if key not in _TOP_LEVEL:
+            raise SceneError(f"{file}: {key} is an unknown key at the top level "
+                             f"(known keys and tables: {', '.join(_TOP_LEVEL)})")
+    title = top.string("title", path.stem)
+    top.string("description", "")
+    if "dem" not in data:
+        raise SceneError(f"{file}: the table [dem] is missing")
+    if "run" not in data:
+        raise SceneError(f"{file}: the table [run] is missing")
+    grid, crater, source = _load_dem(file, _Table(file, "[dem]", data["dem"]), path.parent)
+    vents = _load_vents(file, data.get("vents", []), grid, crater)
+    rheology, law = _load_rheology(file, data.get("rheology", {}))
+    thermal = _load_thermal(file, data.get("thermal", {}))
+    duration, interval, output, particles, kwargs = _load_run(file, data["run"], path)
+    lava = _load_lava(file, data.get("lava", []))
+    for table, block in lava:
+        for key in ("x", "y"):
+            if key in block:
+                block[key] = _position(table, key, grid, crater)
+    settings = RunSettings(scene=path, title=title, duration=duration,
+                           output_interval=interval, output=output, particles=particles)
+    return {"grid": grid, "vents": vents, "rheology": rheology, "rheology_law": law,
+            "thermal": thermal, "lava_flow": kwargs, "lava": lava, "settings": settings,
+            "dem_source": source, "crater": crater}
+
+
+def build_scene(path):
+    """Build the grid and the lava flow a scene file describes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML scene file (see the module's documentation).
+
+    Returns
+    -------
+    grid : landlab.RasterModelGrid
+        The DEM, with the lava fields.
+    lava : LavaFlow
+        The component, vents and ``[[lava]]`` blocks in place, at time 0.
+    settings : RunSettings
+        Duration, output interval and output path of the run.
+
+    Raises
+    ------
+    SceneError
+        If the file is not a valid scene (see :func:`load_scene`), or the
+        component refuses it (a vent off the grid, lava over closed nodes).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from landlab_lava.scene_file import build_scene
+    >>> text = '''
+    ... [dem]
+    ... kind = "cone"
+    ... shape = [11, 11]
+    ... spacing = 4.0
+    ... height = 10.0
+    ... radius = 18.0
+    ... crater_radius = 4.0
+    ... crater_depth = 1.0
+    ... [[vents]]
+    ... x = "crater"
+    ... y = "crater"
+    ... effusion_rate = 2.0
+    ... [rheology]
+    ... law = "newtonian"
+    ... viscosity = 1e4
+    ... [run]
+    ... duration = 0.1
+    ... particle_spacing = 1.0
+    ... '''
+    >>> path = os.path.join(tempfile.mkdtemp(), "tiny.toml")
+    >>> with open(path, "w") as stream:
+    ...     _ = stream.write(text)
+    >>> grid, lava, settings = build_scene(path)
+    >>> grid.shape, settings.duration, settings.output.name
+    ((11, 11), 0.1, 'tiny.nc')
+    """
+    from .components.lava_flow import LavaFlow
+
+    scene = load_scene(path)
+    file = Path(path).name
+    grid = scene["grid"]
+    try:
+        lava = LavaFlow(grid, vents=scene["vents"], rheology=scene["rheology"],
+                        thermal=scene["thermal"], **scene["lava_flow"])
+    except ValueError as error:
+        message = " ".join(str(error).split())
+        raise SceneError(f"{file}: {message}") from None
+    for table, kwargs in scene["lava"]:
+        table.call(None, lava.add_lava, **kwargs)
+    return grid, lava, scene["settings"]
