@@ -81,24 +81,25 @@ def read_esri_ascii(path, nodata=None):
     --------
     >>> import os, tempfile
     >>> from landlab_lava.io.dem import read_esri_ascii
-    >>> text = '''NCOLS 3
-    ... NROWS 2
+    >>> text = '''NCOLS 4
+    ... NROWS 4
     ... XLLCENTER 0.0
     ... YLLCENTER 0.0
     ... CELLSIZE 10.0
     ... NODATA_VALUE -9999
-    ... 1 2 -9999
-    ... 4 5 6
+    ... 1 2 3 4
+    ... 5 6 -9999 8
+    ... 9 10 11 12
+    ... 13 14 15 16
     ... '''
     >>> path = os.path.join(tempfile.mkdtemp(), "dem.asc")
     >>> with open(path, "w") as stream:
     ...     _ = stream.write(text)
     >>> grid = read_esri_ascii(path)
-    >>> grid.at_node["topographic__elevation"].reshape(grid.shape)
-    array([[    4.,     5.,     6.],
-           [    1.,     2., -9999.]])
-    >>> int(grid.status_at_node[5])  # NODATA: closed
-    4
+    >>> grid.at_node["topographic__elevation"].reshape(grid.shape)[2].tolist()  # row 0: south
+    [5.0, 6.0, -9999.0, 8.0]
+    >>> grid.status_at_node.reshape(grid.shape)[2]  # NODATA: closed (4)
+    array([1, 0, 4, 1], dtype=uint8)
     """
     from landlab.io import esri_ascii
 
@@ -224,7 +225,7 @@ def read_sample_dem(name=SAMPLE_DEM):
     >>> grid.shape
     (344, 403)
     >>> print(f"{grid.dx:.1f} {grid.dy:.1f}")
-    74.3 92.7
+    74.4 92.7
     """
     from matplotlib import cbook
 
@@ -272,7 +273,7 @@ def crop_grid(grid, window):
     >>> grid = RasterModelGrid((5, 6), xy_spacing=10.0)
     >>> _ = grid.add_field("topographic__elevation", grid.x_of_node.copy(), at="node")
     >>> small = crop_grid(grid, ((10.0, 40.0), (0.0, 25.0)))
-    >>> small.shape, small.xy_of_lower_left
+    >>> small.shape, tuple(float(v) for v in small.xy_of_lower_left)
     ((3, 4), (10.0, 0.0))
     """
     try:

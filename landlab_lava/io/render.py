@@ -30,8 +30,9 @@ __all__ = ["grid_from_output", "render_maps", "render_animation", "MAPS"]
 
 #: The maps :func:`render_maps` draws: file suffix, field, colour map, title.
 MAPS = (
-    ("thickness", "lava__thickness", "inferno", "Lava thickness"),
-    ("surface_temperature", "lava_surface__temperature", "magma", "Lava surface temperature"),
+    ("thickness", "lava__thickness", "YlOrRd", "Lava thickness"),
+    ("surface_temperature", "lava_surface__temperature", "inferno",
+     "Lava surface temperature"),
     ("arrival_time", "lava__arrival_time", "viridis_r", "Lava arrival time"),
 )
 
@@ -168,7 +169,7 @@ def render_animation(path, field="lava__thickness", fps=5, max_frames=100, dpi=1
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps: must be a number > 0, got {fps!r}")
     path = Path(path)
-    suffix = next((s for s, f, _, _ in MAPS if f == field), field)
+    suffix, cmap = next(((s, c) for s, f, c, _ in MAPS if f == field), (field, "YlOrRd"))
     target = path.with_name(f"{path.stem}_{suffix}.gif")
     with open_output(path) as ds:
         _check(ds, path)
@@ -197,7 +198,7 @@ def render_animation(path, field="lava__thickness", fps=5, max_frames=100, dpi=1
     ax = fig.add_subplot()
     ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=extent,
               interpolation="nearest")
-    image = ax.imshow(np.ma.masked_where(~shown[0], values[0]), cmap="inferno", vmin=0.0,
+    image = ax.imshow(np.ma.masked_where(~shown[0], values[0]), cmap=cmap, vmin=0.0,
                       vmax=vmax, origin="lower", extent=extent, interpolation="nearest",
                       alpha=0.9)
     bar = fig.colorbar(image, ax=ax, shrink=0.85)

@@ -1,5 +1,10 @@
 """The interaction pass: every pairwise SPH term in one gather loop.
 
+Each term is a small inline function in its own module (:mod:`.pressure`,
+:mod:`.density`, :mod:`.viscosity`, :mod:`.thermal`), tested alone against a
+NumPy reference; this loop composes them so that the neighbours are visited
+once per step.
+
 For each particle ``i`` (in parallel, no write races: each thread writes only
 its own particle) the loop visits its neighbours once through the column
 grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
@@ -69,7 +74,11 @@ from numba import njit, prange
 from ..grids.column_grid import column_run, home_column
 from ..grids.terrain import ground_height_normal, wall_distances
 from .boundary import wall_functions
+from .density import continuity_rate, density_diffusion_rate
 from .kernels import wendland_f, wendland_w
+from .pressure import pressure_acceleration
+from .thermal import conduction_pair
+from .viscosity import artificial_acceleration, laminar_acceleration
 
 
 @njit(cache=True, inline="always")
@@ -148,19 +157,24 @@ def interaction_rates(
                     r = math.sqrt(r2)
                     f = wendland_f(r, h)
                     rhoj = density[j]
-                    pf = mass * (p_term + pressure[j] / (rhoj * rhoj)) * f
-                    ax -= pf * dx
-                    ay -= pf * dy
-                    az -= pf * dz
+                    vol_j = mass / rhoj
                     dvx = vxi - vx[j]
                     dvy = vyi - vy[j]
                     dvz = vzi - vz[j]
-                    drho += mass * (dvx * dx + dvy * dy + dvz * dz) * f
-                    vol_j = mass / rhoj
-                    hydro = rest_density * gravity * dz / stiffness
-                    drho -= diffusion * vol_j * (rhoj - rhoi - hydro) * f
+                    px, py, pz = pressure_acceleration(mass, p_term, pressure[j], rhoj,
+                                                       f, dx, dy, dz)
+                    qx, qy, qz = artificial_acceleration(
+                        mass, artificial_viscosity, h, sound_speed, rhoi, rhoj, f, r2,
+                        eta2, dvx, dvy, dvz, dx, dy, dz)
+                    ax += px + qx
+                    ay += py + qy
+                    az += pz + qz
+                    drho += continuity_rate(mass, dvx, dvy, dvz, f, dx, dy, dz)
+                    drho += density_diffusion_rate(
+                        diffusion, vol_j, rhoi, rhoj,
+                        rest_density * gravity * dz / stiffness, f)
                     if conduction:
-                        dtemp += vol_j * (ti - temperature[j]) * f * r2 / (r2 + eta2)
+                        dtemp += conduction_pair(vol_j, ti, temperature[j], f, r2, eta2)
                     if strain:
                         # grad v = sum V_j (v_j - v_i) (x) F x_ij
                         vf = -vol_j * f
@@ -173,13 +187,6 @@ def interaction_rates(
                         gzx += vf * dvz * dx
                         gzy += vf * dvz * dy
                         gzz += vf * dvz * dz
-                    vdotx = dvx * dx + dvy * dy + dvz * dz
-                    if vdotx < 0.0:
-                        pi_ij = (-artificial_viscosity * h * sound_speed * vdotx
-                                 / (0.5 * (rhoi + rhoj) * (r2 + eta2)))
-                        ax -= mass * pi_ij * f * dx
-                        ay -= mass * pi_ij * f * dy
-                        az -= mass * pi_ij * f * dz
                     if relaxation:
                         w = vol_j * wendland_w(r, h)
                         sw += w
@@ -187,11 +194,12 @@ def interaction_rates(
                         swy += w * vy[j]
                         swz += w * vz[j]
                     else:
-                        vf = (mass * (mui + viscosity[j]) / (rhoi * rhoj)
-                              * f * r2 / (r2 + eta2))
-                        ax += vf * dvx
-                        ay += vf * dvy
-                        az += vf * dvz
+                        lx, ly, lz = laminar_acceleration(
+                            mass, mui, viscosity[j], rhoi, rhoj, f, r2, eta2,
+                            dvx, dvy, dvz)
+                        ax += lx
+                        ay += ly
+                        az += lz
 
         # the ground below: a plane through the bilinear surface
         zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,

@@ -28,6 +28,7 @@ from .forces import interaction_rates
 from .integrate import integrate, stable_step, step_limits
 from .kernels import SMOOTHING_RATIO, kernel_second_moment
 from .particles import Particles
+from .pressure import state_equation
 from .sources import VentEmitter
 from .surface import PLANARITY, THRESHOLD, detect_surface
 from .thermal import RADIATIVE, STORA1999, boundary_heat_rate
@@ -201,10 +202,7 @@ class WCSPHSolver:
         grid = self.column_grid
         terrain = self.terrain.arrays()
         density = p.density
-        # No tension: a negative pressure pulls particles into clumps (the
-        # tensile instability) and into the ground; expanded lava at a free
-        # surface or in spray just carries no pressure.
-        pressure = self.sound_speed**2 * np.maximum(density - self.rest_density, 0.0)
+        pressure = state_equation(density, self.rest_density, self.sound_speed**2)
         thermal = self.thermal
         viscosity, relaxation_rate = self._material(p.temperature)
         viscosity = np.broadcast_to(viscosity, (n,)).astype(float, copy=False)

@@ -29,6 +29,14 @@ RADIATIVE = 0
 STORA1999 = 1
 
 
+@njit(cache=True, inline="always")
+def conduction_pair(volume_j, temperature_i, temperature_j, f, r2, eta2):
+    """One pair's share of the Brookshaw (1985) Laplacian ``lap T_i / 2``:
+    ``V_j (T_i - T_j) F r^2 / (r^2 + eta^2)``; the interaction pass scales
+    the sum by ``2 k / (rho_i c)``."""
+    return volume_j * (temperature_i - temperature_j) * f * r2 / (r2 + eta2)
+
+
 @njit(parallel=True, cache=True)
 def boundary_heat_rate(x, y, z, temperature, is_surface, spacing, rest_density,
                        heat_capacity, conductivity, surface_law, emissivity,
