@@ -545,3 +545,55 @@ def as_rheology(obj):
     raise ValueError(
         f"rheology must be one of Newtonian, Stora1999, VFT, Dragoni, Bingham; got {obj!r}"
     )
+
+
+#: Names of the laws for :func:`rheology_from_spec`.
+LAWS = ("newtonian", "vft", "vft_basalt", "dragoni", "bingham", "stora1999")
+
+
+def rheology_from_spec(spec):
+    """A rheology from a plain description (a scene file, a BMI YAML file).
+
+    ``spec`` is a :class:`Rheology` (returned as is), a law name, or a dict
+    with the key ``law`` and the law's parameters; a Bingham law takes its
+    base law as a nested spec under ``base``.
+
+    Examples
+    --------
+    >>> rheology_from_spec({"law": "newtonian", "viscosity": 100.0})
+    Newtonian(viscosity=100.0, max_viscosity=100000000.0)
+    >>> rheology_from_spec("vft_basalt").viscosity(1200.0) > 30.0
+    np.True_
+    >>> rheology_from_spec({"law": "glass"})
+    Traceback (most recent call last):
+    ...
+    ValueError: rheology law must be one of newtonian, vft, vft_basalt, dragoni, bingham, stora1999; got 'glass'
+    """
+    if isinstance(spec, Rheology):
+        return spec
+    if isinstance(spec, str):
+        spec = {"law": spec}
+    if not isinstance(spec, dict) or "law" not in spec:
+        raise ValueError(f"rheology must be a Rheology, a law name or a dict with 'law'; "
+                         f"got {spec!r}")
+    params = dict(spec)
+    law = params.pop("law")
+    if law not in LAWS:
+        raise ValueError(f"rheology law must be one of {', '.join(LAWS)}; got {law!r}")
+    try:
+        if law == "newtonian":
+            return Newtonian(**params)
+        if law == "vft":
+            return VFT(**params)
+        if law == "vft_basalt":
+            if params:
+                raise TypeError(f"unexpected parameters {sorted(params)}")
+            return VFT.basalt()
+        if law == "dragoni":
+            return Dragoni(**params)
+        if law == "stora1999":
+            return Stora1999(**params)
+        base = rheology_from_spec(params.pop("base", "newtonian"))
+        return Bingham(base, **params)
+    except TypeError as error:
+        raise ValueError(f"rheology {law}: {error}") from None

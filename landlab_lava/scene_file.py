@@ -234,7 +234,8 @@ class _Table:
             return function(*args, **kwargs)
         except ValueError as error:
             message = " ".join(str(error).split())
-            raise SceneError(f"{self.file}: {self.where(key)}: {message}") from None
+            separator = " " if key is None else ": "
+            raise SceneError(f"{self.file}: {self.where(key)}{separator}{message}") from None
 
 
 def _parameters(function, skip=()):
@@ -342,7 +343,7 @@ def _load_dem(file, table, folder):
         if len(window) != 2 or not (window[0][1] > window[0][0] and window[1][1] > window[1][0]):
             table.fail("window", "must be [[x0, x1], [y0, y1]] with x1 > x0 and y1 > y0",
                        table.data["window"])
-        grid = table.call("window", crop_grid, grid, window)
+        grid = table.call(None, crop_grid, grid, window)
     boundaries = table.string("boundaries", "open", choices=("open", "closed"))
     if boundaries == "closed":
         grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
@@ -355,7 +356,8 @@ def _dem_path(table, folder):
     if not path.is_absolute():
         path = folder / path
     if not path.is_file():
-        table.fail("path", f"names no file ({str(path)!r} does not exist)", text)
+        raise SceneError(f"{table.file}: {table.where('path')}: no such file {text!r} "
+                         f"(looked for {str(path)!r})")
     return path
 
 
@@ -421,8 +423,29 @@ def _load_vents(file, entries, grid, crater):
                                     ("start", None, False), ("stop", None, False)):
             if table.has(key):
                 kwargs[key] = table.number(key, low=low, inclusive=inclusive)
-        vents.append(table.call(None, Vent, **kwargs))
+        vent = table.call(None, Vent, **kwargs)
+        _check_vent_position(table, grid, vent)
+        vents.append(vent)
     return vents
+
+
+def _check_vent_position(table, grid, vent):
+    """A vent must be inside the grid, on an open core node."""
+    from landlab.grid.nodestatus import NodeStatus
+
+    xmin, xmax = float(grid.x_of_node.min()), float(grid.x_of_node.max())
+    ymin, ymax = float(grid.y_of_node.min()), float(grid.y_of_node.max())
+    if not (xmin <= vent.x <= xmax and ymin <= vent.y <= ymax):
+        raise SceneError(
+            f"{table.file}: {table.label} x, y = ({vent.x:g}, {vent.y:g}) m is outside the "
+            f"grid: x must be in [{xmin:g}, {xmax:g}] m and y in [{ymin:g}, {ymax:g}] m")
+    node = grid.find_nearest_node((vent.x, vent.y))
+    status = grid.status_at_node[node]
+    if status != NodeStatus.CORE:
+        what = "a closed (NODATA) node" if status == NodeStatus.CLOSED else "a boundary node"
+        raise SceneError(
+            f"{table.file}: {table.label} x, y = ({vent.x:g}, {vent.y:g}) m is on "
+            f"{what}; a vent must be on an open core node")
 
 
 def _rheology_class(law):

@@ -12,6 +12,9 @@ synthetic_volcano
     paper's own scene).
 flat_plane
     A flat, horizontal plane at zero elevation (gravity-current benchmarks).
+jacksboro_fault
+    Real terrain: matplotlib's sample DEM of the Jacksboro fault, in metres,
+    optionally cut to a window.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numbers
 import numpy as np
 from landlab import RasterModelGrid
 
-__all__ = ["synthetic_volcano", "flat_plane"]
+__all__ = ["synthetic_volcano", "flat_plane", "jacksboro_fault"]
 
 
 def _check_shape(shape, minimum=3):
@@ -243,4 +246,41 @@ def flat_plane(shape, spacing):
     spacing = _check_number("spacing", spacing, positive=True)
     grid = RasterModelGrid(shape, xy_spacing=spacing)
     grid.add_zeros("topographic__elevation", at="node", units="m")
+    return grid
+
+
+def jacksboro_fault(window=None):
+    """Real terrain: matplotlib's sample DEM of the Jacksboro fault (Tennessee).
+
+    A 344 x 403 node grid of about 74 m by 93 m (3 arc seconds), elevations
+    236 to 1076 m, rows flipped into Landlab's order (row 0 south) and the
+    lower-left node at (0, 0); see
+    :func:`landlab_lava.io.dem.read_sample_dem`.
+
+    Parameters
+    ----------
+    window : ((float, float), (float, float)), optional
+        ``((x0, x1), (y0, y1))`` in m: keep only the nodes inside (see
+        :func:`landlab_lava.io.dem.crop_grid`). By default the whole DEM.
+
+    Returns
+    -------
+    landlab.RasterModelGrid
+        With ``topographic__elevation`` (m) at nodes; perimeter nodes open.
+
+    Examples
+    --------
+    >>> from landlab_lava.scenes import jacksboro_fault
+    >>> grid = jacksboro_fault(window=((13400.0, 15000.0), (4900.0, 6500.0)))
+    >>> grid.shape
+    (18, 21)
+    >>> z = grid.at_node["topographic__elevation"]
+    >>> bool(500.0 < z.min() < z.max() < 1100.0)
+    True
+    """
+    from .io.dem import crop_grid, read_sample_dem
+
+    grid = read_sample_dem()
+    if window is not None:
+        grid = crop_grid(grid, window)
     return grid

@@ -285,3 +285,173 @@ def test_missing_solver_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     assert capsys.readouterr().err == (
         "landlab-lava: error: the lava solver is not available (no LavaFlow)\n"
     )
+
+
+# ------------------------------------------------------------ run and render
+_TINY_SCENE = """
+title = "tiny cone"
+
+[dem]
+kind = "cone"
+shape = [15, 15]
+spacing = 4.0
+height = 12.0
+radius = 26.0
+crater_radius = 5.0
+crater_depth = 1.0
+
+[[vents]]
+x = "crater"
+y = "crater"
+effusion_rate = 8.0
+temperature = 1150.0
+radius = 2.0
+
+[rheology]
+law = "newtonian"
+viscosity = 1.0e3
+
+[thermal]
+enabled = true
+
+[run]
+duration = 0.3
+output_interval = 0.1
+particle_spacing = 1.0
+output = "out/tiny.nc"
+particles = true
+"""
+
+
+def _write_scene(folder, text=_TINY_SCENE, name="tiny.toml"):
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_run_scene_end_to_end_then_render(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    scene = _write_scene(tmp_path)
+    assert cli.main(["run", str(scene), "--no-progress"]) == 0
+    out_dir = tmp_path / "out"
+    expected = ["tiny.nc", "tiny_final.nc", "tiny_particles.nc", "tiny_thickness.png",
+                "tiny_surface_temperature.png", "tiny_arrival_time.png"]
+    assert sorted(os.listdir(out_dir)) == sorted(expected)
+    report = capsys.readouterr().out.strip().splitlines()
+    assert report[:-1] == [f"wrote {os.path.join('out', name)}" for name in expected]
+    assert "wall time" in report[-1] and "particle-steps/s" in report[-1]
+    with xr.open_dataset(out_dir / "tiny.nc") as ds:
+        np.testing.assert_allclose(ds["time"].values, [0.0, 0.1, 0.2, 0.3])
+        assert ds["lava__thickness"].dims == ("time", "y", "x")
+        assert float(ds["lava__thickness"][-1].sum()) > 0.0  # lava came out
+        assert ds.attrs["title"] == "tiny cone"
+        assert ds.attrs["scene_file"] == "tiny.toml"
+    for name in expected[3:]:
+        assert (out_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    for name in expected[3:]:
+        (out_dir / name).unlink()
+    assert cli.main(["render", str(out_dir / "tiny.nc")]) == 0
+    drawn = capsys.readouterr().out.strip().splitlines()
+    pictures = expected[3:] + ["tiny_thickness.gif"]
+    assert drawn == [f"wrote {out_dir / name}" for name in pictures]
+    for name in expected[3:]:
+        assert (out_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from PIL import Image
+
+    with Image.open(out_dir / "tiny_thickness.gif") as gif:
+        assert gif.format == "GIF"
+        assert gif.n_frames == 4  # one per slice
+    assert not [n for n in os.listdir(out_dir) if n.startswith(".")]  # no temporary file
+
+
+def test_run_output_option_and_progress_bar(tmp_path, capsys):
+    scene = _write_scene(tmp_path, _TINY_SCENE.replace("particles = true", "particles = false"))
+    target = tmp_path / "elsewhere" / "series.nc"
+    assert cli.main(["run", str(scene), "--output", str(target), "--no-maps"]) == 0
+    assert sorted(os.listdir(target.parent)) == ["series.nc", "series_final.nc"]
+    captured = capsys.readouterr()
+    assert "s simulated" in captured.err  # the tqdm bar, in simulated seconds
+    assert "particles=" in captured.err and "steps_s=" in captured.err
+
+
+_DEM_LINE = (
+    'kind = "cone"\nshape = [15, 15]\nspacing = 4.0\nheight = 12.0\nradius = 26.0\n'
+    "crater_radius = 5.0\ncrater_depth = 1.0\n"
+)
+
+
+@pytest.mark.parametrize(
+    "old, new, words",
+    [
+        ("duration = 0.3", "duratoin = 0.3", ["[run]", "duratoin", "unknown key"]),
+        ("duration = 0.3", 'duration = "abc"', ["[run] duration", "number > 0", "'abc'"]),
+        ("duration = 0.3", "duration = -1.0", ["[run] duration", "number > 0"]),
+        ("particles = true", 'particles = "yes"', ["[run] particles", "true or false"]),
+        ('law = "newtonian"', 'law = "honey"', ["[rheology] law", "'honey'"]),
+        ("viscosity = 1.0e3", "viscosity = -5.0", ["[rheology]", "viscosity"]),
+        ("viscosity = 1.0e3", "A = 1.0", ["[rheology] A", "unknown key"]),
+        ("enabled = true", "enabled = 1", ["[thermal] enabled", "true or false"]),
+        ("enabled = true", "emisivity = 0.9", ["[thermal] emisivity", "unknown key"]),
+        ('x = "crater"', 'x = "left"', ["[[vents]] #1 x", "'left'"]),
+        ("effusion_rate = 8.0", "effusion_rate = [1, 2]", ["[[vents]] #1 effusion_rate"]),
+        ("radius = 2.0\n", "radius = 2.0\ncolour = 1\n", ["[[vents]] #1 colour", "unknown"]),
+        (_DEM_LINE, 'kind = "esri_ascii"\npath = "no_such_dem.asc"\n',
+         ["[dem] path", "no_such_dem.asc"]),
+        (_DEM_LINE, 'kind = "netcdf"\npath = "missing.nc"\n', ["[dem] path", "missing.nc"]),
+        (_DEM_LINE, 'kind = "moon"\n', ["[dem] kind", "'moon'"]),
+        (_DEM_LINE, 'kind = "cone"\nshape = [15, "a"]\n', ["[dem] shape"]),
+        (_DEM_LINE, 'kind = "cone"\nhieght = 3.0\n', ["[dem] hieght", "unknown key"]),
+        (_DEM_LINE, 'kind = "sample"\nwindow = [[0.0, 10.0], [0.0, 10.0]]\n',
+         ["[dem] window", "3 x 3"]),
+        ('title = "tiny cone"', 'title = "tiny cone"\n[extra]\nk = 1', ["extra", "unknown"]),
+        ("[run]", "[run]\nparticle_spacing = 1.0", ["not valid TOML"]),
+        ('x = "crater"', "x = 1.0e6", ["[[vents]] #1 x, y", "outside the grid"]),
+        ('x = "crater"', "x = 0.0", ["[[vents]] #1 x, y", "boundary node"]),
+    ],
+)
+def test_bad_scene_files_give_one_line_naming_the_key(tmp_path, capsys, old, new, words):
+    assert old in _TINY_SCENE
+    scene = _write_scene(tmp_path, _TINY_SCENE.replace(old, new, 1), name="bad.toml")
+    status = cli.main(["run", str(scene), "--no-progress"])
+    assert status != 0
+    err = capsys.readouterr().err
+    assert err.startswith("landlab-lava: error: bad.toml: ")
+    assert len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in err, (word, err)
+    assert not (tmp_path / "out").exists()  # nothing written
+
+
+def test_bad_scene_in_a_real_process_has_no_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    scene = _write_scene(tmp_path, _TINY_SCENE.replace("duration = 0.3", "duration = 'abc'"),
+                         name="scene.toml")
+    result = subprocess.run(
+        [sys.executable, "-m", "landlab_lava.cli", "run", str(scene)],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )
+    assert result.returncode != 0
+    assert result.stderr == (
+        "landlab-lava: error: scene.toml: [run] duration must be a number > 0, got 'abc'\n"
+    )
+    assert result.stdout == ""
+
+
+def test_missing_scene_and_missing_output_are_one_line_errors(tmp_path, capsys):
+    assert cli.main(["run", str(tmp_path / "none.toml")]) != 0
+    err = capsys.readouterr().err
+    assert "none.toml" in err and "no such scene file" in err
+    assert len(err.strip().splitlines()) == 1
+    assert cli.main(["render", str(tmp_path / "none.nc")]) != 0
+    err = capsys.readouterr().err
+    assert "none.nc" in err and len(err.strip().splitlines()) == 1
+    junk = tmp_path / "junk.nc"
+    junk.write_text("not a netCDF file")
+    assert cli.main(["render", str(junk)]) != 0
+    err = capsys.readouterr().err
+    assert err.startswith("landlab-lava: error:") and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err

@@ -389,7 +389,15 @@ def test_add_lava_non_finite_box(lava, box):
 
 
 # ------------------------------------------------------------ run_one_step
-@pytest.mark.parametrize("dt", [0.0, -1.0, NAN, INF, -INF, "1", None])
+def test_run_one_step_zero_dt_does_nothing(lava):
+    """Landlab's BMI wrapper calls run_one_step(0.0) at the end of update_until."""
+    lava.add_lava(x=4.5, y=4.5, radius=1.0, height=1.0)
+    before = lava_state(lava)
+    lava.run_one_step(0.0)
+    assert_state_unchanged(lava, before)
+
+
+@pytest.mark.parametrize("dt", [-1.0, NAN, INF, -INF, "1", None])
 def test_run_one_step_bad_dt(lava, dt):
     lava.add_lava(x=4.5, y=4.5, radius=1.0, height=1.0)
     before = lava_state(lava)

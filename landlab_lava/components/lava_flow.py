@@ -17,7 +17,7 @@ from landlab.grid.nodestatus import NodeStatus
 
 from ..grids.raster_fields import particles_to_nodes
 from ..grids.terrain import EXIT, FLOW, WALL, Terrain
-from ..rheology import VFT, as_rheology
+from ..rheology import VFT, rheology_from_spec
 from ..sph.scheme import WCSPHSolver
 from ..sph.sources import Vent
 from ..thermal import Thermal
@@ -79,15 +79,18 @@ class LavaFlow(Component):
     grid : RasterModelGrid
         A grid with ``topographic__elevation`` at nodes (finite at core nodes).
     vents : sequence of Vent, optional
-        Sources of lava, each on an open core node.
+        Sources of lava, each on an open core node (a dict of Vent's
+        arguments is accepted too, for YAML and scene files).
     particle_spacing : float, optional
         The resolution (m): particle volume is ``particle_spacing**3``.
         Default: the grid's node spacing.
     density : float, optional
         Lava density at rest (kg/m3), default 2500.
-    rheology : Rheology, optional
-        Default ``VFT.basalt()``. With ``thermal=False`` the viscosity is
-        that of each particle's (fixed) temperature.
+    rheology : Rheology, str or dict, optional
+        Default ``VFT.basalt()``; a law name or ``{"law": ..., **params}``
+        is read by :func:`~landlab_lava.rheology.rheology_from_spec`. With
+        ``thermal=False`` the viscosity is that of each particle's (fixed)
+        temperature.
     thermal : Thermal or bool, optional
         Heat-transfer parameters; ``True`` (default) is ``Thermal()``,
         ``False`` keeps every particle at its initial temperature (no
@@ -243,7 +246,7 @@ class LavaFlow(Component):
             arrival_thickness = _positive("arrival_thickness", arrival_thickness, "m")
         if rheology is None:
             rheology = VFT.basalt()
-        rheology = as_rheology(rheology)
+        rheology = rheology_from_spec(rheology)
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; "
                              f"got {method!r}")
@@ -260,6 +263,7 @@ class LavaFlow(Component):
         elif isinstance(vents, (str, bytes)) or not hasattr(vents, "__iter__"):
             raise ValueError(f"vents must be a Vent or a sequence of Vent, got {vents!r}")
         vents = list(vents)
+        vents = [Vent(**v) if isinstance(v, dict) else v for v in vents]
         for k, vent in enumerate(vents):
             if not isinstance(vent, Vent):
                 raise ValueError(f"vents[{k}] must be a Vent, got {type(vent).__name__}")
@@ -405,14 +409,15 @@ class LavaFlow(Component):
 
     # ----------------------------------------------------------------- run
     def run_one_step(self, dt, progress=None):
-        """Advance the flow by exactly ``dt`` simulated seconds.
+        """Advance the flow by exactly ``dt`` simulated seconds (``dt = 0``
+        does nothing, as Landlab's BMI wrapper expects).
 
         The solver takes as many substeps as its stability conditions need;
         grid fields are updated at the end. If the run goes unstable a
         :class:`~landlab_lava.LavaFlowInstabilityError` is raised and the
         fields keep the state of the last completed call.
         """
-        dt = _positive("dt", dt, "s")
+        dt = _positive("dt", dt, "s", allow_zero=True)
         if progress is not None and not callable(progress):
             raise ValueError(f"progress must be a callable or None, got {progress!r}")
         self._solver.advance(dt, progress=progress)
