@@ -106,7 +106,11 @@ class LavaFlow(Component):
         Navier slip length of the ground and walls (m); 0 (default) is a
         no-slip base, larger values let lava slide (a friction base).
     update_topography : bool, optional
-        Add solidified lava to ``topographic__elevation``.
+        Add solidified lava to ``topographic__elevation`` (it stays counted
+        in ``lava__thickness`` and ``lava_deposit__thickness`` too, so the
+        lava surface is then ``topographic__elevation + lava__thickness -
+        lava_deposit__thickness``). Liquid lava flows over solid lava
+        either way.
     arrival_thickness : float, optional
         Thickness (m) that marks lava arrival in ``lava__arrival_time``.
         Default: half the thickness one particle gives a node.
