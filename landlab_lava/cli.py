@@ -162,6 +162,11 @@ def build_parser():
         "--no-progress", action="store_true", help="do not show the progress bar"
     )
     run.add_argument("--no-maps", action="store_true", help="do not draw the PNG maps")
+    run.add_argument(
+        "--threads", type=_positive_int, default=None, metavar="N",
+        help="threads of the solver's parallel loops (numba.set_num_threads); "
+             "1 is fastest for small runs on a busy machine",
+    )
     run.set_defaults(func=run_scene)
 
     render = commands.add_parser(
@@ -351,13 +356,24 @@ class _Progress:
         self.bar.close()
 
 
+def _set_threads(n):
+    """Set the number of threads of numba's parallel loops."""
+    import numba
+
+    if n > numba.config.NUMBA_NUM_THREADS:
+        raise CLIError(f"--threads: at most {numba.config.NUMBA_NUM_THREADS} on this "
+                       f"machine, got {n}")
+    numba.set_num_threads(n)
+
+
 def run_scene(args, out=None):
     """Run the ``run`` subcommand: a scene file, its time series and maps.
 
     Parameters
     ----------
     args : argparse.Namespace
-        ``scene``, ``output`` (or None), ``no_progress`` and ``no_maps``.
+        ``scene``, ``output`` (or None), ``no_progress``, ``no_maps`` and
+        ``threads`` (or None).
     out : file, optional
         Where the report goes; by default ``sys.stdout``.
 
@@ -372,6 +388,8 @@ def run_scene(args, out=None):
 
     out = sys.stdout if out is None else out
     start = time.perf_counter()
+    if getattr(args, "threads", None) is not None:
+        _set_threads(args.threads)
     grid, lava, settings = build_scene(args.scene)
     output = Path(args.output) if args.output is not None else settings.output
     if output.suffix != ".nc":

@@ -586,9 +586,7 @@ def rheology_from_spec(spec):
         if law == "vft":
             return VFT(**params)
         if law == "vft_basalt":
-            if params:
-                raise TypeError(f"unexpected parameters {sorted(params)}")
-            return VFT.basalt()
+            return VFT.basalt(**params)
         if law == "dragoni":
             return Dragoni(**params)
         if law == "stora1999":

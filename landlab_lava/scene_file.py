@@ -30,8 +30,11 @@ whose message names the file and the key)::
 
     [rheology]
     law = "vft_basalt"       # "newtonian" | "vft_basalt" | "vft" | "dragoni" | "stora1999"
+                             # | "bingham"
     # then the law's parameters, e.g. viscosity = 1e4 for "newtonian";
-    # A, B, C for "vft"; max_viscosity for any
+    # A, B, C for "vft"; max_viscosity for any; for "bingham": yield_strength
+    # (Pa), regularisation (s) and base = "newtonian" or a table
+    # [rheology.base] with its own law and parameters
 
     [thermal]
     enabled = true           # false: isothermal
@@ -83,7 +86,10 @@ __all__ = ["SceneError", "RunSettings", "load_scene", "build_scene", "DEM_KINDS"
 DEM_KINDS = ("cone", "esri_ascii", "netcdf", "sample")
 
 #: The laws of ``[rheology]``.
-RHEOLOGY_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni", "stora1999")
+RHEOLOGY_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni", "stora1999", "bingham")
+
+#: The laws a Bingham law may take as its base (``[rheology.base]``).
+_BASE_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni")
 
 _TOP_LEVEL = ("title", "description", "dem", "vents", "rheology", "thermal", "run", "lava")
 _REQUIRED = object()
@@ -460,9 +466,11 @@ def _rheology_class(law):
     }[law]
 
 
-def _load_rheology(file, data):
-    table = _Table(file, "[rheology]", data)
-    law = table.string("law", "vft_basalt", choices=RHEOLOGY_LAWS)
+def _load_rheology(file, data, label="[rheology]", laws=RHEOLOGY_LAWS):
+    table = _Table(file, label, data)
+    law = table.string("law", "vft_basalt", choices=laws)
+    if law == "bingham":
+        return _load_bingham(file, table), law
     build = _rheology_class(law)
     parameters = _parameters(build, skip=("second_moment", "density"))
     table.only(["law"] + list(parameters))
@@ -471,6 +479,23 @@ def _load_rheology(file, data):
         if default is inspect.Parameter.empty and key not in kwargs:
             table.fail(key, f"is missing (law = {law!r} needs {', '.join(parameters)})")
     return table.call(None, build, **kwargs), law
+
+
+def _load_bingham(file, table):
+    from .rheology import Bingham
+
+    table.only(["law", "yield_strength", "regularisation", "base"])
+    kwargs = {"yield_strength": table.number("yield_strength", low=0, inclusive=True)}
+    if table.has("regularisation"):
+        kwargs["regularisation"] = table.number("regularisation", low=0)
+    base = table.data.get("base", "newtonian")
+    if isinstance(base, str):
+        table.string("base", choices=_BASE_LAWS)
+        base = {"law": base}
+    elif not isinstance(base, dict):
+        table.fail("base", "must be a law name or a table [rheology.base]", base)
+    base, _ = _load_rheology(file, base, label="[rheology.base]", laws=_BASE_LAWS)
+    return table.call(None, Bingham, base, **kwargs)
 
 
 def _load_thermal(file, data):

@@ -259,3 +259,18 @@ def test_sigkill_mid_run_leaves_every_complete_slice(tmp_path, delay):
         assert snapshot.sizes["particle"] == int(begun[k][1])
         assert _checksum(snapshot["x"].values) == begun[k][2]
         assert snapshot["is_solid"].dtype == bool
+
+
+def test_a_slice_without_particles_keeps_its_time(tmp_path):
+    grid = RasterModelGrid((6, 6), xy_spacing=1.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=0.5, thermal=False)
+    path = tmp_path / "empty.nc"
+    with NetCDFWriter(path, grid, particles=True) as writer:
+        writer.write(lava)
+        lava.run_one_step(0.02)
+        writer.write(lava)
+    snapshot = open_particles(path, slice=1)
+    assert snapshot.sizes["particle"] == 0
+    assert snapshot.attrs["time"] == pytest.approx(0.02)
+    assert set(snapshot.data_vars) >= {"x", "y", "z", "temperature", "is_surface"}

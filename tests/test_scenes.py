@@ -134,3 +134,261 @@ def test_docstring_examples():
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0, module.__name__
         assert result.attempted > 0, module.__name__
+
+
+# ------------------------------------------------- real DEMs and scene files
+from pathlib import Path  # noqa: E402
+
+from landlab.grid.nodestatus import NodeStatus  # noqa: E402
+
+from landlab_lava.io.dem import (  # noqa: E402
+    crop_grid,
+    read_esri_ascii,
+    read_netcdf_dem,
+    read_sample_dem,
+)
+from landlab_lava.scene_file import SceneError, build_scene, load_scene  # noqa: E402
+from landlab_lava.scenes import jacksboro_fault  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+_ASC = """NCOLS 6
+NROWS 5
+XLLCENTER 1000.0
+YLLCENTER 2000.0
+CELLSIZE 10.0
+NODATA_VALUE -9999
+50 51 52 53 54 55
+40 41 -9999 43 44 45
+30 31 32 33 34 35
+20 21 22 23 -9999 25
+10 11 12 13 14 15
+"""
+
+
+def test_esri_ascii_nodata_nodes_are_closed(tmp_path):
+    path = tmp_path / "dem.asc"
+    path.write_text(_ASC)
+    grid = read_esri_ascii(path)
+    assert grid.shape == (5, 6)
+    assert (grid.dx, tuple(float(v) for v in grid.xy_of_lower_left)) == (10.0, (1000.0, 2000.0))
+    z = _z(grid)
+    assert z[0].tolist() == [10, 11, 12, 13, 14, 15]  # the last line is the south row
+    status = grid.status_at_node.reshape(grid.shape)
+    assert status[1, 4] == NodeStatus.CLOSED and status[3, 2] == NodeStatus.CLOSED
+    assert (status == NodeStatus.CLOSED).sum() == 2
+    # An explicit value overrides the file's NODATA_VALUE.
+    grid = read_esri_ascii(path, nodata=33.0)
+    assert grid.status_at_node.reshape(grid.shape)[2, 3] == NodeStatus.CLOSED
+
+
+def test_netcdf_dems_cf_raster_and_landlab_file(tmp_path):
+    import xarray as xr
+    from landlab.io.netcdf import to_netcdf
+
+    x = 500.0 + 5.0 * np.arange(7)
+    y = 100.0 + 5.0 * np.arange(6)
+    z = np.add.outer(y, x)
+    z[2, 3] = np.nan
+    ds = xr.Dataset({"elevation": (("y", "x"), z[::-1])},  # stored north-up
+                    coords={"x": x, "y": y[::-1]})
+    ds.to_netcdf(tmp_path / "cf.nc")
+    grid = read_netcdf_dem(tmp_path / "cf.nc", variable="elevation")
+    assert grid.shape == (6, 7)
+    np.testing.assert_array_equal(_z(grid)[0], z[0])
+    assert tuple(float(v) for v in grid.xy_of_lower_left) == (500.0, 100.0)
+    assert grid.status_at_node.reshape(grid.shape)[2, 3] == NodeStatus.CLOSED
+    with pytest.raises(ValueError, match="no variable 'nope'"):
+        read_netcdf_dem(tmp_path / "cf.nc", variable="nope")
+
+    landlab_grid = RasterModelGrid((5, 4), xy_spacing=3.0)
+    landlab_grid.add_field("topographic__elevation", np.arange(20.0), at="node")
+    landlab_grid.status_at_node[6] = NodeStatus.CLOSED
+    to_netcdf(landlab_grid, tmp_path / "landlab.nc")
+    grid = read_netcdf_dem(tmp_path / "landlab.nc")
+    np.testing.assert_array_equal(grid.at_node["topographic__elevation"], np.arange(20.0))
+    assert grid.status_at_node[6] == NodeStatus.CLOSED
+
+
+def test_sample_dem_is_in_metres_and_south_up():
+    from matplotlib import cbook
+
+    grid = read_sample_dem()
+    with cbook.get_sample_data("jacksboro_fault_dem.npz") as dem:
+        raw = np.asarray(dem["elevation"], dtype=float)
+    assert grid.shape == raw.shape
+    np.testing.assert_array_equal(_z(grid)[-1], raw[0])  # the file's first row is north
+    assert 70.0 < grid.dx < 80.0 and 90.0 < grid.dy < 95.0
+    small = jacksboro_fault(window=((1000.0, 2000.0), (500.0, 1500.0)))
+    x = small.x_of_node
+    assert x.min() >= 1000.0 and x.max() <= 2000.0
+    np.testing.assert_array_equal(
+        small.at_node["topographic__elevation"],
+        crop_grid(grid, ((1000.0, 2000.0), (500.0, 1500.0))).at_node["topographic__elevation"])
+
+
+def test_crop_keeps_closed_nodes_and_checks_the_window():
+    grid = flat_plane((6, 6), 1.0)
+    grid.status_at_node[14] = NodeStatus.CLOSED  # row 2, column 2
+    small = crop_grid(grid, ((1.0, 4.0), (1.0, 4.0)))
+    assert small.shape == (4, 4)
+    assert small.status_at_node[5] == NodeStatus.CLOSED  # row 1, column 1 of the window
+    with pytest.raises(ValueError, match="window"):
+        crop_grid(grid, ((1.0, 2.0), (1.0, 4.0)))
+    with pytest.raises(ValueError, match="window"):
+        crop_grid(grid, "everything")
+
+
+@pytest.mark.parametrize("name", ["cone.toml", "jacksboro.toml"])
+def test_shipped_scene_files_load(name):
+    scene = load_scene(REPO / "scenes" / name)
+    settings = scene["settings"]
+    assert settings.duration > 0 and settings.output_interval > 0
+    assert settings.output.suffix == ".nc"
+    assert scene["vents"]
+    grid = scene["grid"]
+    for vent in scene["vents"]:
+        node = grid.find_nearest_node((vent.x, vent.y))
+        assert grid.status_at_node[node] == NodeStatus.CORE
+
+
+def _scene(tmp_path, text, name="scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_esri_scene_with_summit_vent_hydrograph_and_lava_blocks(tmp_path):
+    (tmp_path / "dems").mkdir()
+    (tmp_path / "dems" / "dem.asc").write_text(_ASC)
+    path = _scene(tmp_path, """
+[dem]
+kind = "esri_ascii"
+path = "dems/dem.asc"
+boundaries = "closed"
+
+[[vents]]
+x = "summit"
+y = "summit"
+effusion_rate = [[0.0, 0.0], [1.0, 4.0], [2.0, 0.0]]
+temperature = 1100.0
+
+[rheology]
+law = "vft"
+A = -4.7
+B = 5429.7
+C = 595.5
+
+[thermal]
+enabled = false
+
+[run]
+duration = 2.0
+output_interval = 0.5
+particle_spacing = 2.0
+slip_length = 0.5
+
+[[lava]]
+x = 1010.0
+y = 2020.0
+radius = 4.0
+height = 2.0
+
+[[lava]]
+box = [[1015.0, 1025.0], [2012.0, 2018.0]]
+height = 2.0
+temperature = 1120.0
+""")
+    grid, lava, settings = build_scene(path)
+    status = grid.status_at_node.reshape(grid.shape)
+    assert (status[0] == NodeStatus.CLOSED).all() and (status[:, -1] == NodeStatus.CLOSED).all()
+    scene = load_scene(path)
+    vent = scene["vents"][0]
+    # The highest core node: 44 m, on the second line of the file (perimeter closed).
+    assert (vent.x, vent.y) == (1040.0, 2030.0)
+    assert vent.rate(0.5) == pytest.approx(2.0) and vent.rate(3.0) == 0.0
+    assert scene["thermal"] is False
+    assert scene["rheology"].viscosity(1200.0) == pytest.approx(30.7, rel=0.01)
+    assert lava.stats["n_particles"] > 0  # the [[lava]] blocks
+    assert set(np.unique(lava.particles["temperature"].values)) == {1120.0, 1150.0}
+    assert settings.output_times == [0.0, 0.5, 1.0, 1.5, 2.0]
+    assert settings.output == Path("scene_output/scene.nc")
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ('[run]\nduration = 1.0\n', ["[dem] is missing"]),
+        ('[dem]\nkind = "cone"\n', ["[run] is missing"]),
+        ('[dem]\nkind = "cone"\n[run]\n', ["[run] duration is missing"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\noutput = "a.txt"\n', ["[run] output"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[rheology]\nlaw = "vft"\n',
+         ["[rheology] A is missing"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[thermal]\nsurface_law = 3\n',
+         ["[thermal] surface_law must be a string"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\nslip_length = -1\n',
+         ["[run] slip_length must be a number >= 0"]),
+        ('[dem]\nkind = "sample"\n[run]\nduration = 1.0\n[[vents]]\nx = "crater"\ny = 1.0\n'
+         'effusion_rate = 1.0\n', ["[[vents]] #1 x", "needs [dem] kind = 'cone'"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[[vents]]\nx = 600.0\ny = 600.0\n'
+         'effusion_rate = [[0.0, 1.0], [0.0, 2.0]]\n', ["[[vents]] #1 effusion_rate",
+                                                        "increasing times"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[[lava]]\nx = 600.0\ny = 600.0\n'
+         'height = 1.0\n', ["[[lava]] #1 radius is missing"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[[lava]]\nbox = [[0.0, 1.0]]\n'
+         'height = 1.0\n', ["[[lava]] #1 box"]),
+        ('[dem]\nkind = "cone"\n[run]\nduration = 1.0\n[[lava]]\nx = 8.0\ny = 8.0\n'
+         'radius = 8.0\nheight = 10.0\n', ["[[lava]] #1", "over closed or boundary nodes"]),
+        ('dem = 3\n[run]\nduration = 1.0\n', ["[dem] must be a table"]),
+        ('vents = 3\n[dem]\nkind = "cone"\n[run]\nduration = 1.0\n',
+         ["vents must be an array of tables"]),
+    ],
+)
+def test_scene_errors_name_the_key(tmp_path, text, words):
+    path = _scene(tmp_path, text, name="s.toml")
+    with pytest.raises(SceneError) as info:
+        build_scene(path)
+    message = str(info.value)
+    assert message.startswith("s.toml: ")
+    assert "\n" not in message
+    for word in words:
+        assert word in message, (word, message)
+    assert isinstance(info.value, ValueError)
+
+
+def test_scene_module_docstrings():
+    import doctest
+
+    from landlab_lava import scene_file
+    from landlab_lava.io import dem
+
+    for module in (scene_file, dem):
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0, module.__name__
+        assert result.attempted > 0, module.__name__
+
+
+def test_bingham_rheology_with_a_base_table(tmp_path):
+    from landlab_lava.rheology import Bingham, Dragoni
+
+    path = _scene(tmp_path, """
+[dem]
+kind = "cone"
+[rheology]
+law = "bingham"
+yield_strength = 500.0
+regularisation = 50.0
+[rheology.base]
+law = "dragoni"
+viscosity_at_reference = 1.0e3
+[run]
+duration = 1.0
+""")
+    rheology = load_scene(path)["rheology"]
+    assert isinstance(rheology, Bingham) and isinstance(rheology.base, Dragoni)
+    assert float(rheology.yield_strength(1100.0)) == 500.0
+    assert rheology.regularisation == 50.0
+    assert float(rheology.viscosity(1200.0)) == pytest.approx(1.0e3)
+    path.write_text(path.read_text().replace('law = "dragoni"', 'law = "bingham"'))
+    with pytest.raises(SceneError, match=r"\[rheology.base\] law must be one of"):
+        load_scene(path)

@@ -553,9 +553,8 @@ class LavaFlow(Component):
         """The particles, liquid then solid, as an :class:`xarray.Dataset` on
         dimension ``particle`` (coordinate: a particle's lasting identity)."""
         solver = self._solver
-        if solver.particles.n:
-            solver.update_surface()
         p = _Namespace(self._all_particles())
+        p.is_surface[: solver.particles.n] = solver.surface_flags()
         n = p.x.shape[0]
         if solver.yield_stress:
             viscosity = solver.rheology.apparent_viscosity(p.temperature, p.strain_rate)

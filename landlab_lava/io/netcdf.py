@@ -563,5 +563,19 @@ def open_particles(path, slice=None):
             attrs.pop("flag_values", None)
             values = values.astype(bool)
         data[name] = ("particle", values, attrs)
-    time = float(times[0]) if times.size else float("nan")
+    if times.size:
+        time = float(times[0])
+    else:  # no particle at this slice: the series file knows its time
+        time = _series_time(path, k)
     return xr.Dataset(data, coords={"particle": ids}, attrs={"time": time, "slice": k})
+
+
+def _series_time(particles_path, k):
+    """Time (s) of slice ``k`` from the series beside a particle file, or NaN."""
+    stem = particles_path.stem[: -len("_particles")]
+    series = particles_path.with_name(f"{stem}{particles_path.suffix}")
+    try:
+        with open_output(series) as ds:
+            return float(ds["time"].values[k])
+    except (OSError, IndexError, KeyError, ValueError):
+        return float("nan")

@@ -18,6 +18,7 @@ Each step (seed section 3.3):
 import math
 import time as _time
 
+import numba
 import numpy as np
 
 from ..errors import LavaFlowInstabilityError
@@ -35,6 +36,10 @@ from .thermal import RADIATIVE, STORA1999, boundary_heat_rate
 
 #: Steps between two surface detections; heat moves far slower than lava.
 SURFACE_INTERVAL = 10
+#: Below this many particles the kernels run on one thread: starting the
+#: threads of a parallel loop costs more than the loop, and far more on a
+#: machine whose cores are busy with other work.
+SERIAL_BELOW = 1000
 
 #: Compression ``rho / rho0 - 1`` that stops a run. Weakly compressible SPH
 #: aims at ~1 %; impacts of thin, nearly inviscid sheets reach ~v/c ~ 10 %
@@ -154,19 +159,33 @@ class WCSPHSolver:
             return np.asarray(mu, dtype=float), np.zeros(0)
         return np.asarray(rh.viscosity(temperature), dtype=float), np.zeros(0)
 
-    def update_surface(self, rebuild=True):
-        """Flag the particles at the lava-air surface (``particles.is_surface``).
-
-        ``rebuild=False`` reuses the column grid, which must then be built
-        for the particles as they are."""
+    def update_surface(self):
+        """Flag the particles at the lava-air surface (``particles.is_surface``)
+        with the column grid as built for this step."""
         p = self.particles
         if p.n:
-            if rebuild:
-                p.reorder(self.column_grid.build(p.x, p.y, p.z))
             detect_surface(p.x, p.y, p.z, p.density, self.mass, self.h, self.spacing,
                            THRESHOLD, PLANARITY, *self.column_grid.arrays(),
                            *self.terrain.arrays(), WALL_TABLE, p.is_surface)
         self.surface_age = 0
+
+    def surface_flags(self):
+        """The surface flags of the particles as they are now, in their order,
+        computed aside: the run's own state (its particle order, its flags
+        and when it next looks for the surface) is left untouched, so that
+        looking does not change the run."""
+        p = self.particles
+        flags = np.zeros(p.n, dtype=bool)
+        if p.n:
+            grid = ColumnGrid(self.column_grid.radius, anchor=self.column_grid.anchor)
+            order = grid.build(p.x, p.y, p.z)
+            sorted_flags = np.empty(p.n, dtype=bool)
+            detect_surface(p.x[order], p.y[order], p.z[order], p.density[order],
+                           self.mass, self.h, self.spacing, THRESHOLD, PLANARITY,
+                           *grid.arrays(), *self.terrain.arrays(), WALL_TABLE,
+                           sorted_flags)
+            flags[order] = sorted_flags
+        return flags
 
     def _solidify(self):
         """Particles below the solidus become solid: they leave the solve and
@@ -229,7 +248,7 @@ class WCSPHSolver:
                 ax, ay, az, drho, mvx, mvy, mvz, dtemp, p.strain_rate)
             if thermal is not None:
                 if self.surface_age >= SURFACE_INTERVAL:
-                    self.update_surface(rebuild=False)
+                    self.update_surface()
                 self.surface_age += 1
                 boundary_heat_rate(
                     p.x, p.y, p.z, p.temperature, p.is_surface, self.spacing,
@@ -286,14 +305,19 @@ class WCSPHSolver:
         """Advance exactly ``duration`` simulated seconds."""
         t_end = self.time + duration
         start = _time.perf_counter()
+        threads = numba.get_num_threads()
         try:
             while t_end - self.time > 1e-12 * max(1.0, abs(t_end)):
+                wanted = 1 if self.particles.n < SERIAL_BELOW else threads
+                if numba.get_num_threads() != wanted:
+                    numba.set_num_threads(wanted)
                 self.step(t_end - self.time)
                 if progress is not None:
                     progress(self)
             self.time = t_end
             self._emit()
         finally:
+            numba.set_num_threads(threads)
             self.wall_time += _time.perf_counter() - start
 
     #: Counters and scalars that make up the solver's state with the particles.
