@@ -32,7 +32,7 @@ PROG = "landlab-lava"
 # --- demo parameters: all of them, in one place ------------------------------
 #: Simulated seconds of eruption in the demo; tune so that the demo takes
 #: about one minute on a 2-core machine.
-DEMO_DURATION = 240.0
+DEMO_DURATION = 180.0
 #: Simulated seconds per call of ``run_one_step`` (one progress-bar tick).
 DEMO_CHUNK = 5.0
 #: Particle spacing (m), the one resolution knob.
@@ -41,14 +41,15 @@ DEMO_SPACING = 2.0
 DEMO_EFFUSION_RATE = 100.0
 #: Radius of the vent (m); inside the crater of the synthetic volcano (40 m).
 DEMO_VENT_RADIUS = 10.0
-#: Eruption temperature (degC); the demo is isothermal (``thermal=False``).
+#: Eruption temperature (degC); the lava cools by radiation, convection and
+#: conduction into the ground (``Thermal()`` defaults).
 DEMO_TEMPERATURE = 1150.0
 #: Lava density (kg/m3).
 DEMO_DENSITY = 2500.0
 #: Newtonian viscosity (Pa s), a crystal-bearing basalt.
 DEMO_VISCOSITY = 1.0e4
 #: Keyword arguments of :func:`landlab_lava.scenes.synthetic_volcano`.
-DEMO_SCENE = {"crater_radius": 40.0, "crater_depth": 4.0}
+DEMO_SCENE = {"crater_radius": 40.0, "crater_depth": 4.0, "slope_noise": 0.05, "tilt": 0.02}
 #: Output file names inside ``--output-dir``.
 DEMO_NETCDF = "demo.nc"
 DEMO_MAP = "demo_thickness.png"
@@ -247,7 +248,7 @@ def run_demo(args, out=None):
         particle_spacing=args.spacing,
         density=DEMO_DENSITY,
         rheology=Newtonian(viscosity=DEMO_VISCOSITY),
-        thermal=False,
+        thermal=True,
     )
 
     output_dir = Path(args.output_dir)
