@@ -256,7 +256,7 @@ def test_demo_plumbing_with_a_stand_in_solver(tmp_path, capsys, monkeypatch):
     assert status == 0
     lava = _FakeLavaFlow.instances[-1]
     assert lava.time == pytest.approx(12.0)
-    assert lava.spacing == 4.0 and lava.thermal is False and lava.density == 2500.0
+    assert lava.spacing == 4.0 and lava.thermal is True and lava.density == 2500.0
     assert lava.vents[0].effusion_rate == 7.0
     assert lava.vents[0].temperature == 1150.0
     assert (lava.vents[0].x, lava.vents[0].y) == pytest.approx((600.0, 600.0))
