@@ -6,12 +6,15 @@ After Stora, Agliati, Cani, Neyret & Gascuel (1999), "Animating Lava Flows".
 """
 import os
 
-# numba's OpenMP threads spin while they wait for work by default; on a
-# machine whose cores are shared with other work that spinning steals the
-# cores the other threads need, and a run was measured 4 times slower.
-# Passive waiting costs little here (a few parallel loops per step). Set
-# OMP_WAIT_POLICY yourself, before importing landlab_lava, to override.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# numba's OpenMP threads (libgomp) spin for about 300,000 rounds while they
+# wait for work. On a machine whose cores are shared with other work that
+# spinning steals the cores the working threads need: a run was measured 4
+# times slower. Spinning a little (20,000 rounds) keeps the idle-machine
+# speed (1.0e6 against 8.1e5 particle-steps/s with no spinning at all) and
+# most of the gain on a busy one. Set OMP_WAIT_POLICY or GOMP_SPINCOUNT
+# yourself, before importing landlab_lava, to override.
+if "OMP_WAIT_POLICY" not in os.environ:
+    os.environ.setdefault("GOMP_SPINCOUNT", "20000")
 from .components.lava_flow import LavaFlow
 from .errors import LavaFlowInstabilityError
 from .sph.sources import Vent
