@@ -173,20 +173,21 @@ def _coordinates(grid):
     return x, y
 
 
-def _temporary_sibling(path):
+def _temporary_sibling(path, suffix=".tmp"):
     """A fresh hidden name in the same folder as ``path``."""
     path = Path(path)
-    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
 
 
-def _safe_write(path, write):
+def _safe_write(path, write, suffix=".tmp"):
     """Call ``write(tmp)`` on a temporary sibling of ``path``, then rename it.
 
     The temporary file is removed if ``write`` fails, so a failed write
-    leaves neither a partial ``path`` nor a stray file.
+    leaves neither a partial ``path`` nor a stray file. ``suffix`` is the
+    temporary file's extension, for writers that choose a format from it.
     """
     path = Path(path)
-    tmp = _temporary_sibling(path)
+    tmp = _temporary_sibling(path, suffix)
     try:
         write(tmp)
         os.replace(tmp, path)

@@ -45,13 +45,11 @@ slices that ``complete_slices`` vouches for.
 
 from __future__ import annotations
 
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
 
-from .maps import FIELD_ATTRS, _coordinates, _field_attrs
+from .maps import FIELD_ATTRS, _coordinates, _field_attrs, _safe_write
 
 __all__ = [
     "NetCDFWriter",
@@ -105,11 +103,6 @@ def sibling_paths(path):
         "final": path.with_name(f"{path.stem}_final{path.suffix}"),
         "particles": path.with_name(f"{path.stem}_particles{path.suffix}"),
     }
-
-
-def _temporary_sibling(path, suffix=".tmp"):
-    path = Path(path)
-    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
 
 
 def _classic_dtype(values, name):
@@ -436,32 +429,18 @@ class NetCDFWriter:
     def _write_final(self, time):
         from landlab.io.netcdf import to_netcdf
 
-        tmp = _temporary_sibling(self.final_path, suffix=".nc")
-        try:
-            to_netcdf(self.grid, tmp, include=[f"at_node:{name}" for name in self.fields],
-                      time=time, format="NETCDF4")
-            os.replace(tmp, self.final_path)
-        except BaseException:
-            try:
-                tmp.unlink()
-            except FileNotFoundError:
-                pass
-            raise
+        include = [f"at_node:{name}" for name in self.fields]
+        _safe_write(self.final_path, lambda tmp: to_netcdf(
+            self.grid, tmp, include=include, time=time, format="NETCDF4"), suffix=".nc")
 
 
 def _create_then_open(path, build, netCDF4):
     """Write the empty file under a temporary name, rename it, reopen it."""
-    tmp = _temporary_sibling(path)
-    try:
+    def create(tmp):
         with netCDF4.Dataset(tmp, "w", format=FORMAT) as handle:
             build(handle)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            tmp.unlink()
-        except FileNotFoundError:
-            pass
-        raise
+
+    _safe_write(path, create)
     return netCDF4.Dataset(path, "a")
 
 

@@ -18,12 +18,11 @@ Figures use the Agg canvas; :mod:`matplotlib.pyplot` is not used.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from .maps import _temporary_sibling, hillshade, plot_lava_map
+from .maps import _safe_write, hillshade, plot_lava_map
 from .netcdf import open_output
 
 __all__ = ["grid_from_output", "render_maps", "render_animation", "MAPS"]
@@ -208,20 +207,15 @@ def render_animation(path, field="lava__thickness", fps=5, max_frames=100, dpi=1
     ax.set_aspect("equal")
     title = ax.set_title("")
 
-    tmp = _temporary_sibling(target).with_suffix(".gif")
     writer = PillowWriter(fps=fps)
-    try:
+
+    def draw(tmp):
         with writer.saving(fig, str(tmp), dpi):
             for k in range(len(frames)):
                 image.set_data(np.ma.masked_where(~shown[k], values[k]))
                 title.set_text(f"{long_name}\nt = {times[k]:.4g} s")
                 writer.grab_frame()
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            tmp.unlink()
-        except FileNotFoundError:
-            pass
-        raise
+
+    _safe_write(target, draw, suffix=".gif")
     return target
 

@@ -89,17 +89,23 @@ WALL_TABLE = wall_tables()
 
 
 @njit(cache=True, inline="always")
-def hidden_share(d, h, table):
-    """``G(d)``: the share of the kernel that a plane at distance ``d`` hides."""
-    q = d / h
+def _table_position(d, h, size):
+    """Index and weight of ``d / h`` on the table's grid over ``[0, 2]``;
+    ``k = -1`` beyond the support (``d`` below zero reads as zero)."""
+    q = max(d / h, 0.0)
     if q >= 2.0:
-        return 0.0
-    if q < 0.0:
-        q = 0.0
-    size = table.shape[1]
+        return -1, 0.0
     u = q * (size - 1) / 2.0
     k = min(int(u), size - 2)
-    f = u - k
+    return k, u - k
+
+
+@njit(cache=True, inline="always")
+def hidden_share(d, h, table):
+    """``G(d)``: the share of the kernel that a plane at distance ``d`` hides."""
+    k, f = _table_position(d, h, table.shape[1])
+    if k < 0:
+        return 0.0
     return (1.0 - f) * table[3, k] + f * table[3, k + 1]
 
 
@@ -109,15 +115,9 @@ def wall_functions(d, h, table):
 
     ``d`` below zero is read as zero; beyond ``2 h`` all three vanish.
     """
-    q = d / h
-    if q >= 2.0:
+    k, f = _table_position(d, h, table.shape[1])
+    if k < 0:
         return 0.0, 0.0, 0.0
-    if q < 0.0:
-        q = 0.0
-    size = table.shape[1]
-    u = q * (size - 1) / 2.0
-    k = min(int(u), size - 2)
-    f = u - k
     a = (1.0 - f) * table[0, k] + f * table[0, k + 1]
     b = (1.0 - f) * table[1, k] + f * table[1, k + 1]
     t = (1.0 - f) * table[2, k] + f * table[2, k + 1]
