@@ -149,3 +149,36 @@ def test_huppert_axisymmetric_viscous_spreading():
     h_centre = p.z.values[r < 0.1].max() + 0.5 * s
     assert h_centre == pytest.approx(h_theory, rel=0.10)
     assert lava.stats["lost_volume"] == 0.0
+
+
+def test_speed_above_the_sound_speed_stops_the_run():
+    """Lava falling freely faster than the numerical sound speed: the run
+    stops with its own message, and the fields keep the last completed call."""
+    from landlab_lava import LavaFlowInstabilityError
+
+    grid = RasterModelGrid((10, 10), xy_spacing=0.2)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(10.0), thermal=False,
+                    sound_speed=3.0)
+    lava.add_lava(x=0.9, y=0.9, radius=0.15, height=0.1)
+    lava.run_one_step(0.01)
+    before = grid.at_node["lava__thickness"].copy()
+    solver = lava._solver
+    solver.particles.z[:] += 5.0  # lift the lava 5 m above the ground
+    with pytest.raises(LavaFlowInstabilityError, match="speed above the sound speed") as info:
+        lava.run_one_step(2.0)
+    assert "sound_speed >=" in str(info.value)
+    assert info.value.time > 0.01
+    np.testing.assert_array_equal(grid.at_node["lava__thickness"], before)
+
+
+def test_compression_stops_the_run():
+    from landlab_lava import LavaFlowInstabilityError
+
+    grid = RasterModelGrid((10, 10), xy_spacing=0.2)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1e3), thermal=False,
+                    sound_speed=0.5)
+    lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.6)
+    with pytest.raises(LavaFlowInstabilityError, match="density error"):
+        lava.run_one_step(2.0)

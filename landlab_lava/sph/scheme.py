@@ -273,6 +273,12 @@ class WCSPHSolver:
                 "density error", self.steps, self.time,
                 f"rho/rho0 - 1 reached {compression:.3g} > {MAX_COMPRESSION}: "
                 "raise sound_speed (the lava is thicker or faster than it allows)")
+        if v_max > self.sound_speed:
+            raise LavaFlowInstabilityError(
+                "speed above the sound speed", self.steps, self.time,
+                f"a particle moves at {v_max:.3g} m/s, faster than the numerical sound "
+                f"speed {self.sound_speed:.3g} m/s, where weakly compressible SPH no "
+                f"longer holds: give sound_speed >= {10.0 * v_max:.3g} m/s")
         if dt >= dt_max * (1.0 - 1e-12):
             dt = dt_max
         elif dt > 0.5 * dt_max:
