@@ -437,21 +437,12 @@ def _load_vents(file, entries, grid, crater):
 
 def _check_vent_position(table, grid, vent):
     """A vent must be inside the grid, on an open core node."""
-    from landlab.grid.nodestatus import NodeStatus
+    from landlab_lava.components.lava_flow import check_vent_position
 
-    xmin, xmax = float(grid.x_of_node.min()), float(grid.x_of_node.max())
-    ymin, ymax = float(grid.y_of_node.min()), float(grid.y_of_node.max())
-    if not (xmin <= vent.x <= xmax and ymin <= vent.y <= ymax):
-        raise SceneError(
-            f"{table.file}: {table.label} x, y = ({vent.x:g}, {vent.y:g}) m is outside the "
-            f"grid: x must be in [{xmin:g}, {xmax:g}] m and y in [{ymin:g}, {ymax:g}] m")
-    node = grid.find_nearest_node((vent.x, vent.y))
-    status = grid.status_at_node[node]
-    if status != NodeStatus.CORE:
-        what = "a closed (NODATA) node" if status == NodeStatus.CLOSED else "a boundary node"
-        raise SceneError(
-            f"{table.file}: {table.label} x, y = ({vent.x:g}, {vent.y:g}) m is on "
-            f"{what}; a vent must be on an open core node")
+    try:
+        check_vent_position(grid, vent, f"{table.file}: {table.label}")
+    except ValueError as error:
+        raise SceneError(str(error)) from None
 
 
 def _rheology_class(law):

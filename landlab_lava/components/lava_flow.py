@@ -54,6 +54,24 @@ def _finite(name, value, unit):
     return value
 
 
+def check_vent_position(grid, vent, label):
+    """Raise ValueError, its message starting with ``label``, unless ``vent``
+    lies inside ``grid`` on an open core node."""
+    xmin, xmax = float(grid.x_of_node.min()), float(grid.x_of_node.max())
+    ymin, ymax = float(grid.y_of_node.min()), float(grid.y_of_node.max())
+    if not (xmin <= vent.x <= xmax and ymin <= vent.y <= ymax):
+        raise ValueError(
+            f"{label} x, y = ({vent.x:g}, {vent.y:g}) m is outside the grid: x must be in "
+            f"[{xmin:g}, {xmax:g}] m and y in [{ymin:g}, {ymax:g}] m")
+    node = grid.find_nearest_node((vent.x, vent.y))
+    status = grid.status_at_node[node]
+    if status != NodeStatus.CORE:
+        what = "a closed node" if status == NodeStatus.CLOSED else "a boundary node"
+        raise ValueError(
+            f"{label} x, y = ({vent.x:g}, {vent.y:g}) m is on node {node}, {what}; "
+            "a vent must be on an open core node")
+
+
 class _Namespace:
     def __init__(self, arrays):
         self.__dict__.update(arrays)
@@ -271,7 +289,7 @@ class LavaFlow(Component):
         for k, vent in enumerate(vents):
             if not isinstance(vent, Vent):
                 raise ValueError(f"vents[{k}] must be a Vent, got {type(vent).__name__}")
-            self._check_vent(grid, vent, k)
+            check_vent_position(grid, vent, f"vents[{k}]")
         if not isinstance(update_topography, bool):
             raise ValueError(f"update_topography must be True or False, got {update_topography!r}")
 
@@ -317,22 +335,6 @@ class LavaFlow(Component):
         kinds[status == NodeStatus.CORE] = FLOW
         kinds[status == NodeStatus.CLOSED] = WALL
         return kinds
-
-    @staticmethod
-    def _check_vent(grid, vent, k):
-        xmin, xmax = grid.x_of_node.min(), grid.x_of_node.max()
-        ymin, ymax = grid.y_of_node.min(), grid.y_of_node.max()
-        if not (xmin <= vent.x <= xmax and ymin <= vent.y <= ymax):
-            raise ValueError(
-                f"vents[{k}] at ({vent.x}, {vent.y}) is outside the grid: x must be in "
-                f"[{xmin}, {xmax}] m and y in [{ymin}, {ymax}] m")
-        node = grid.find_nearest_node((vent.x, vent.y))
-        status = grid.status_at_node[node]
-        if status != NodeStatus.CORE:
-            what = "closed" if status == NodeStatus.CLOSED else "a boundary node"
-            raise ValueError(
-                f"vents[{k}] at ({vent.x}, {vent.y}) is on node {node}, which is {what}; "
-                "a vent must be on an open core node")
 
     # ------------------------------------------------------------------ lava
     def add_lava(self, x=None, y=None, radius=None, height=None, box=None,
