@@ -27,7 +27,6 @@ The step (Monaghan 1992; Morris et al. 1997) is the smallest of
 """
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from ..grids.terrain import (EXIT, WALL, ground_height_normal, nearest_node,
@@ -192,9 +191,3 @@ def integrate(
         r_new, c_new = nearest_node(xn, yn, tx0, ty0, tdx, tdy, ny_nodes, nx_nodes)
         exited[i] = r_new < 0 or kind[r_new, c_new] == EXIT
 
-
-def empty_like_state(n):
-    """Scratch arrays for one step (accelerations, rates, means)."""
-    return {name: np.zeros(n) for name in (
-        "accel_x", "accel_y", "accel_z", "density_rate", "mean_vx",
-        "mean_vy", "mean_vz")}

@@ -105,6 +105,8 @@ class WCSPHSolver:
         self.particles = Particles()
         self.solid = Particles()
         self.surface_age = SURFACE_INTERVAL  # steps since the last detection
+        self._work = np.empty((self._SCRATCH, 0))
+        self._exited = np.empty(0, dtype=bool)
         xmin, _, ymin, _ = terrain.extent
         self.column_grid = ColumnGrid(2.0 * self.h, anchor=(xmin, ymin))
         self.emitters = [VentEmitter(v, self.spacing, terrain.heights) for v in vents]
@@ -158,6 +160,18 @@ class WCSPHSolver:
             self.n_capped = int(np.count_nonzero(mu >= rh.max_viscosity))
             return np.asarray(mu, dtype=float), np.zeros(0)
         return np.asarray(rh.viscosity(temperature), dtype=float), np.zeros(0)
+
+    #: Per-step work arrays, kept between steps (grown, never shrunk).
+    _SCRATCH = 9
+
+    def _scratch(self, n):
+        """Views of length ``n`` on the per-step work arrays: accelerations,
+        density rate, mean velocity, temperature rate, pressure."""
+        if self._work.shape[1] < n:
+            size = max(n, 2 * self._work.shape[1])
+            self._work = np.empty((self._SCRATCH, size))
+            self._exited = np.empty(size, dtype=bool)
+        return [row[:n] for row in self._work]
 
     def update_surface(self):
         """Flag the particles at the lava-air surface (``particles.is_surface``)
@@ -221,20 +235,11 @@ class WCSPHSolver:
         grid = self.column_grid
         terrain = self.terrain.arrays()
         density = p.density
-        pressure = state_equation(density, self.rest_density, self.sound_speed**2)
+        ax, ay, az, drho, mvx, mvy, mvz, dtemp, pressure = self._scratch(n)
+        state_equation(density, self.rest_density, self.sound_speed**2, out=pressure)
         thermal = self.thermal
         viscosity, relaxation_rate = self._material(p.temperature)
-        viscosity = np.broadcast_to(viscosity, (n,)).astype(float, copy=False)
-        if viscosity.shape != (n,):
-            viscosity = np.full(n, float(viscosity))
-        ax = np.empty(n)
-        ay = np.empty(n)
-        az = np.empty(n)
-        drho = np.empty(n)
-        mvx = np.empty(n)
-        mvy = np.empty(n)
-        mvz = np.empty(n)
-        dtemp = np.empty(n)
+        viscosity = np.broadcast_to(viscosity, (n,))
         conductivity = thermal.conductivity if thermal is not None else 0.0
         heat_capacity = thermal.heat_capacity if thermal is not None else 1.0
         if n:
@@ -284,7 +289,7 @@ class WCSPHSolver:
         elif dt > 0.5 * dt_max:
             dt = 0.5 * dt_max  # two even steps rather than a sliver
         if n:
-            exited = np.zeros(n, dtype=bool)
+            exited = self._exited[:n]
             integrate(
                 dt, p.x, p.y, p.z, p.vx, p.vy, p.vz, density, ax, ay, az, drho,
                 mvx, mvy, mvz, relaxation_rate, viscosity, self.relaxation,
