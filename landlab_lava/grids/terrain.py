@@ -203,3 +203,16 @@ def wall_distances(px, py, kind, x0, y0, dx, dy, reach):
             d_north = (y0 + (r + k - 0.5) * dy) - py
             break
     return d_west, d_east, d_south, d_north
+
+
+@njit(cache=True, inline="always")
+def wall_face(k, d_west, d_east, d_south, d_north):
+    """Face ``k`` (0 to 3) of :func:`wall_distances`'s four: its distance and
+    the ``(nx, ny)`` of its unit normal into the lava."""
+    if k == 0:
+        return d_west, 1.0, 0.0
+    if k == 1:
+        return d_east, -1.0, 0.0
+    if k == 2:
+        return d_south, 0.0, 1.0
+    return d_north, 0.0, -1.0

@@ -72,7 +72,7 @@ import math
 from numba import njit, prange
 
 from ..grids.column_grid import column_run, home_column
-from ..grids.terrain import ground_height_normal, wall_distances
+from ..grids.terrain import ground_height_normal, wall_distances, wall_face
 from .boundary import wall_functions
 from .density import continuity_rate, density_diffusion_rate
 from .kernels import wendland_f, wendland_w
@@ -234,17 +234,14 @@ def interaction_rates(
         # vertical wall faces of closed nodes, normals into the lava
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
-            dk = dw if k == 0 else (de if k == 1 else (ds if k == 2 else dn))
+            dk, wnx, wny = wall_face(k, dw, de, ds, dn)
             fa, fb, ft = wall_functions(dk, h, wall_table)
             if fa == 0.0:
                 continue
-            sign = 1.0 if (k == 0 or k == 2) else -1.0
             normal, tang = _plane_acceleration(pressure[i] / rhoi, 0.0, fa, fb, ft)
             az += tang * (-gravity)
-            if k < 2:
-                ax += normal * sign
-            else:
-                ay += normal * sign
+            ax += normal * wnx
+            ay += normal * wny
 
         accel_x[i] = ax
         accel_y[i] = ay

@@ -30,7 +30,7 @@ import math
 from numba import njit, prange
 
 from ..grids.terrain import (EXIT, WALL, ground_height_normal, nearest_node,
-                             wall_distances)
+                             wall_distances, wall_face)
 from .boundary import wall_functions
 
 COURANT_NUMBER = 0.25
@@ -132,20 +132,14 @@ def integrate(
             drho += rhoi * (ux * gnx + uy * gny + uz * gnz) * fa
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
-            dk = dw if k == 0 else (de if k == 1 else (ds if k == 2 else dn))
+            dk, wnx, wny = wall_face(k, dw, de, ds, dn)
             fa = wall_functions(dk, h, wall_table)[0]
             if fa == 0.0:
                 continue
             dd = max(dk, d_floor)
-            kn = -drag_scale * fa / dd
-            kt = -drag_scale * fa / (dd + slip_length)
-            sign = 1.0 if (k == 0 or k == 2) else -1.0
-            if k < 2:
-                ux, uy, uz = _drag(ux, uy, uz, 1.0, 0.0, 0.0, kn, kt, dt)
-                drho += rhoi * ux * sign * fa
-            else:
-                ux, uy, uz = _drag(ux, uy, uz, 0.0, 1.0, 0.0, kn, kt, dt)
-                drho += rhoi * uy * sign * fa
+            ux, uy, uz = _drag(ux, uy, uz, wnx, wny, 0.0, -drag_scale * fa / dd,
+                               -drag_scale * fa / (dd + slip_length), dt)
+            drho += rhoi * (ux * wnx + uy * wny) * fa
 
         xn = xi + dt * ux
         yn = yi + dt * uy

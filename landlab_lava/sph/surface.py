@@ -22,7 +22,7 @@ import math
 from numba import njit, prange
 
 from ..grids.column_grid import column_run, home_column
-from ..grids.terrain import ground_height_normal, wall_distances
+from ..grids.terrain import ground_height_normal, wall_distances, wall_face
 from .boundary import hidden_share, wall_functions
 from .kernels import wendland_f, wendland_w
 
@@ -134,13 +134,10 @@ def detect_surface(x, y, z, density, mass, h, spacing, threshold, planarity,
         gz += fa * gnz
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for w in range(4):
-            dk = dw if w == 0 else (de if w == 1 else (ds if w == 2 else dn))
+            dk, wnx, wny = wall_face(w, dw, de, ds, dn)
             fa = wall_functions(dk, h, wall_table)[0]
-            sign = 1.0 if (w == 0 or w == 2) else -1.0
-            if w < 2:
-                gx += fa * sign
-            else:
-                gy += fa * sign
+            gx += fa * wnx
+            gy += fa * wny
         norm = math.sqrt(gx * gx + gy * gy + gz * gz)
         if norm == 0.0:
             is_surface[i] = False
@@ -174,11 +171,9 @@ def detect_surface(x, y, z, density, mass, h, spacing, threshold, planarity,
         if -(gnx * ux + gny * uy + gnz * uz) > 0.5:
             outer += hidden
         for w in range(4):
-            dk = dw if w == 0 else (de if w == 1 else (ds if w == 2 else dn))
+            dk, wnx, wny = wall_face(w, dw, de, ds, dn)
             hidden = hidden_share(dk, h, wall_table)
             total += hidden
-            nx = (1.0 if w == 0 else -1.0) if w < 2 else 0.0
-            ny = 0.0 if w < 2 else (1.0 if w == 2 else -1.0)
-            if -(nx * ux + ny * uy) > 0.5:
+            if -(wnx * ux + wny * uy) > 0.5:
                 outer += hidden
         is_surface[i] = outer < threshold * total
