@@ -82,6 +82,14 @@ from .viscosity import artificial_acceleration, laminar_acceleration
 
 
 @njit(cache=True, inline="always")
+def _add_outer(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, ax, ay, az, bx, by, bz):
+    """The 3 x 3 matrix ``G`` (row by row) plus the outer product ``a b^T``."""
+    return (gxx + ax * bx, gxy + ax * by, gxz + ax * bz,
+            gyx + ay * bx, gyy + ay * by, gyz + ay * bz,
+            gzx + az * bx, gzy + az * by, gzz + az * bz)
+
+
+@njit(cache=True, inline="always")
 def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
     """Normal part of the wall acceleration, and the tangential factor."""
     return -2.0 * pressure_over_rho * a_fun + b_fun * g_dot_n, t_fun
@@ -178,15 +186,9 @@ def interaction_rates(
                     if strain:
                         # grad v = sum V_j (v_j - v_i) (x) F x_ij
                         vf = -vol_j * f
-                        gxx += vf * dvx * dx
-                        gxy += vf * dvx * dy
-                        gxz += vf * dvx * dz
-                        gyx += vf * dvy * dx
-                        gyy += vf * dvy * dy
-                        gyz += vf * dvy * dz
-                        gzx += vf * dvz * dx
-                        gzy += vf * dvz * dy
-                        gzz += vf * dvz * dz
+                        (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
+                            gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz,
+                            vf * dvx, vf * dvy, vf * dvz, dx, dy, dz)
                     if relaxation:
                         w = vol_j * wendland_w(r, h)
                         sw += w
@@ -219,18 +221,10 @@ def interaction_rates(
                 # -v_t s / (d + slip), gives -v_t (x) n B / (d + slip)
                 vn = vxi * gnx + vyi * gny + vzi * gnz
                 c = -fb / (max(d, 0.5 * spacing) + slip_length)
-                tx = vxi - vn * gnx
-                ty = vyi - vn * gny
-                tz = vzi - vn * gnz
-                gxx += c * tx * gnx
-                gxy += c * tx * gny
-                gxz += c * tx * gnz
-                gyx += c * ty * gnx
-                gyy += c * ty * gny
-                gyz += c * ty * gnz
-                gzx += c * tz * gnx
-                gzy += c * tz * gny
-                gzz += c * tz * gnz
+                (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
+                    gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz,
+                    c * (vxi - vn * gnx), c * (vyi - vn * gny), c * (vzi - vn * gnz),
+                    gnx, gny, gnz)
         # vertical wall faces of closed nodes, normals into the lava
         dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
         for k in range(4):
