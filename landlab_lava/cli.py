@@ -247,7 +247,7 @@ def _import_solver():
     try:
         from landlab_lava import LavaFlow, Thermal, Vent
         from landlab_lava.rheology import VFT
-        from landlab_lava.thermal import Crust
+        from landlab_lava.params.thermal import Crust
     except ImportError as error:
         raise CLIError(f"the lava solver is not available ({error})") from error
     return LavaFlow, Vent, VFT, Thermal, Crust

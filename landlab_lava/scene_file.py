@@ -402,7 +402,7 @@ def _hydrograph(points):
 
 
 def _load_vents(file, entries, grid, crater):
-    from .sph.sources import Vent
+    from .params.vents import Vent
 
     if not isinstance(entries, list):
         raise SceneError(f"{file}: vents must be an array of tables [[vents]], "
@@ -490,7 +490,7 @@ def _load_bingham(file, table):
 
 
 def _load_thermal(file, data):
-    from .thermal import Thermal
+    from .params.thermal import Thermal
 
     table = _Table(file, "[thermal]", data)
     parameters = _parameters(Thermal)

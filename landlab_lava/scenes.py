@@ -25,6 +25,8 @@ import numbers
 import numpy as np
 from landlab import RasterModelGrid
 
+from .params.checks import check_number
+
 __all__ = ["synthetic_volcano", "flat_plane", "jacksboro_fault", "shaft"]
 
 
@@ -46,20 +48,6 @@ def _check_shape(shape, minimum=3):
             )
         out.append(int(n))
     return tuple(out)
-
-
-def _check_number(name, value, *, positive=False, nonnegative=False):
-    """Return ``value`` as a finite float, or raise ``ValueError`` naming it."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if positive and not value > 0.0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
-    if nonnegative and not value >= 0.0:
-        raise ValueError(f"{name}: must be >= 0, got {value!r}")
-    return value
 
 
 def _smooth(field, passes):
@@ -171,13 +159,13 @@ def synthetic_volcano(
     The crater's centre sits ``crater_depth`` below the rim (22.5 m here).
     """
     shape = _check_shape(shape)
-    spacing = _check_number("spacing", spacing, positive=True)
-    height = _check_number("height", height, positive=True)
-    radius = _check_number("radius", radius, positive=True)
-    crater_radius = _check_number("crater_radius", crater_radius, nonnegative=True)
-    crater_depth = _check_number("crater_depth", crater_depth, nonnegative=True)
-    slope_noise = _check_number("slope_noise", slope_noise, nonnegative=True)
-    tilt = _check_number("tilt", tilt, nonnegative=True)
+    spacing = check_number("spacing", spacing, low=0.0, strict=True)
+    height = check_number("height", height, low=0.0, strict=True)
+    radius = check_number("radius", radius, low=0.0, strict=True)
+    crater_radius = check_number("crater_radius", crater_radius, low=0.0)
+    crater_depth = check_number("crater_depth", crater_depth, low=0.0)
+    slope_noise = check_number("slope_noise", slope_noise, low=0.0)
+    tilt = check_number("tilt", tilt, low=0.0)
     if isinstance(seed, (bool, np.bool_)) or not (
         seed is None or isinstance(seed, numbers.Integral)
     ):
@@ -243,7 +231,7 @@ def flat_plane(shape, spacing):
     0.0
     """
     shape = _check_shape(shape)
-    spacing = _check_number("spacing", spacing, positive=True)
+    spacing = check_number("spacing", spacing, low=0.0, strict=True)
     grid = RasterModelGrid(shape, xy_spacing=spacing)
     grid.add_zeros("topographic__elevation", at="node", units="m")
     return grid

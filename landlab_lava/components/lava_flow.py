@@ -1,8 +1,9 @@
-"""LavaFlow: the Landlab face of the SPH lava solver.
+"""LavaFlow: the Landlab face of the lava methods.
 
-Nothing numerical lives here: the component checks its arguments, turns the
-grid into a :class:`~landlab_lava.grids.terrain.Terrain`, hands the work to
-the solver in :mod:`landlab_lava.sph` and writes the results to node fields.
+Nothing numerical lives here: the component checks its arguments, shows the
+grid to a method of :mod:`landlab_lava.methods` through the interface of
+:mod:`landlab_lava.methods.base` (and nothing else), and writes what the
+method gives back to node fields.
 """
 import math
 import numbers
@@ -15,44 +16,13 @@ import xarray as xr
 from landlab import Component, RasterModelGrid
 from landlab.grid.nodestatus import NodeStatus
 
-from ..grids.raster_fields import particles_to_nodes
-from ..grids.terrain import EXIT, FLOW, WALL, Terrain
-from ..rheology import VFT, rheology_from_spec
-from ..sph.scheme import ImplicitSolver, WCSPHSolver, choose_method
-from ..sph.sources import Vent
-from ..thermal import Thermal
-
-METHODS = ("wcsph", "implicit", "auto")
-SOLVERS = {"wcsph": WCSPHSolver, "implicit": ImplicitSolver}
-
-#: The automatic sound speed is this many times ``sqrt(2 g H)``, which keeps
-#: the hydrostatic compression ``g H / c^2`` of a layer ``H`` thick at 0.5 %.
-MACH_FACTOR = 10.0
-#: Lava thickness (in particle spacings) the automatic sound speed allows
-#: for, when no thicker lava is added by hand.
-DEFAULT_THICKNESS_IN_SPACINGS = 5.0
-
-_FIELD_UNITS = {}
-
-
-def _positive(name, value, unit, allow_zero=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a number {'>=' if allow_zero else '>'} 0 {unit}, "
-                         f"got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0 "
-                         f"{unit}, got {value!r}")
-    return value
-
-
-def _finite(name, value, unit):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a finite number ({unit}), got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number ({unit}), got {value!r}")
-    return value
+from ..methods import METHODS, method_class
+from ..methods import auto
+from ..methods.base import TerrainView
+from ..params.checks import check_number
+from ..params.rheology import VFT, rheology_from_spec
+from ..params.thermal import Thermal
+from ..params.vents import Vent
 
 
 def check_vent_position(grid, vent, label):
@@ -71,11 +41,6 @@ def check_vent_position(grid, vent, label):
         raise ValueError(
             f"{label} x, y = ({vent.x:g}, {vent.y:g}) m is on node {node}, {what}; "
             "a vent must be on an open core node")
-
-
-class _Namespace:
-    def __init__(self, arrays):
-        self.__dict__.update(arrays)
 
 
 class LavaFlow(Component):
@@ -274,16 +239,16 @@ class LavaFlow(Component):
             raise ValueError("grid has no core nodes: there is no ground for lava")
         if particle_spacing is None:
             particle_spacing = min(grid.dx, grid.dy)
-        particle_spacing = _positive("particle_spacing", particle_spacing, "m")
-        density = _positive("density", density, "kg/m3")
-        gravity = _positive("gravity", gravity, "m/s2")
-        slip_length = _positive("slip_length", slip_length, "m", allow_zero=True)
+        particle_spacing = check_number("particle_spacing", particle_spacing, "m", low=0.0, strict=True)
+        density = check_number("density", density, "kg/m3", low=0.0, strict=True)
+        gravity = check_number("gravity", gravity, "m/s2", low=0.0, strict=True)
+        slip_length = check_number("slip_length", slip_length, "m", low=0.0)
         if sound_speed is not None:
-            sound_speed = _positive("sound_speed", sound_speed, "m/s")
+            sound_speed = check_number("sound_speed", sound_speed, "m/s", low=0.0, strict=True)
         if arrival_thickness is not None:
-            arrival_thickness = _positive("arrival_thickness", arrival_thickness, "m")
+            arrival_thickness = check_number("arrival_thickness", arrival_thickness, "m", low=0.0, strict=True)
         if fixed_step is not None:
-            fixed_step = _positive("fixed_step", fixed_step, "s")
+            fixed_step = check_number("fixed_step", fixed_step, "s", low=0.0, strict=True)
         if rheology is None:
             rheology = VFT.basalt()
         rheology = rheology_from_spec(rheology)
@@ -323,41 +288,36 @@ class LavaFlow(Component):
                      "lava__arrival_time"):
             grid.at_node[name].fill(np.nan)
 
-        self._terrain = Terrain(
-            elevation.reshape(grid.shape), self._node_kinds(grid).reshape(grid.shape),
-            (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
-        self._auto_sound_speed = sound_speed is None
-        if sound_speed is None:
-            sound_speed = self._sound_speed_for(
-                DEFAULT_THICKNESS_IN_SPACINGS * particle_spacing, gravity)
-        self._solver_args = dict(
-            terrain=self._terrain, spacing=particle_spacing, rest_density=density,
-            rheology=rheology, sound_speed=sound_speed, vents=vents, gravity=gravity,
-            slip_length=slip_length, thermal=thermal, fixed_step=fixed_step)
-        self._method = method
-        self._method_reason = f"{method}: asked for"
-        self._thickness = DEFAULT_THICKNESS_IN_SPACINGS * particle_spacing
-        # "auto" decides at the first step, when the lava is known
-        self._solver = SOLVERS.get(method, WCSPHSolver)(**self._solver_args)
         self._update_topography = update_topography
+        self._deposited = np.zeros(grid.number_of_nodes)
+        self._method_name = method
+        self._method_reason = f"{method}: asked for"
+        # "auto" decides at the first step, when the lava is known
+        self._method = self._build(method if method != "auto" else "wcsph")
         if arrival_thickness is None:
             arrival_thickness = 0.5 * particle_spacing**3 / max(
                 grid.dx * grid.dy, particle_spacing**2)
         self._arrival_thickness = arrival_thickness
-        self._deposited = np.zeros(grid.number_of_nodes)
         self._update_fields()
 
-    @staticmethod
-    def _sound_speed_for(thickness, gravity):
-        return MACH_FACTOR * math.sqrt(2.0 * gravity * thickness)
+    def _terrain_view(self):
+        """The grid as a method sees it: the bare ground (without the deposit
+        that ``update_topography`` added) and the node status, as they are now."""
+        grid = self._grid
+        elevation = np.asarray(grid.at_node["topographic__elevation"], dtype=float)
+        if self._update_topography:
+            elevation = elevation - self._deposited
+        return TerrainView(elevation.reshape(grid.shape),
+                           np.asarray(grid.status_at_node).reshape(grid.shape),
+                           (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
 
-    @staticmethod
-    def _node_kinds(grid):
-        status = grid.status_at_node
-        kinds = np.full(grid.number_of_nodes, EXIT, dtype=np.int8)
-        kinds[status == NodeStatus.CORE] = FLOW
-        kinds[status == NodeStatus.CLOSED] = WALL
-        return kinds
+    def _build(self, name):
+        st = self._settings
+        return method_class(name)(
+            self._terrain_view(), st["vents"], st["density"], st["rheology"],
+            st["thermal"] or None, st["gravity"], spacing=st["particle_spacing"],
+            sound_speed=st["sound_speed"], slip_length=st["slip_length"],
+            fixed_step=st["fixed_step"])
 
     # ------------------------------------------------------------------ lava
     def add_lava(self, x=None, y=None, radius=None, height=None, box=None,
@@ -365,22 +325,21 @@ class LavaFlow(Component):
         """Place resting lava: a cylinder (``x, y, radius, height``) or a block
         (``box=((x0, x1), (y0, y1), height)``), ``height`` above the ground.
 
-        Particles sit on a lattice of the particle spacing, in layers above
-        the ground, hydrostatically compressed. The shape must lie over open
-        core nodes.
+        The shape must lie inside the grid over open core nodes. The SPH
+        methods put particles on a lattice of the particle spacing, in layers
+        above the ground, hydrostatically compressed.
         """
-        s = self._solver.spacing
-        temperature = _finite("temperature", temperature, "degC")
-        if temperature <= -273.15:
-            raise ValueError(f"temperature must be a finite number > -273.15 degC, "
-                             f"got {temperature!r}")
-        xmin, xmax, ymin, ymax = self._terrain.extent
+        temperature = check_number("temperature", temperature, "degC", low=-273.15,
+                                   strict=True)
+        grid = self._grid
+        xmin, xmax = grid.x_of_node[0] - 0.5 * grid.dx, grid.x_of_node[-1] + 0.5 * grid.dx
+        ymin, ymax = grid.y_of_node[0] - 0.5 * grid.dy, grid.y_of_node[-1] + 0.5 * grid.dy
         if box is not None:
             if any(v is not None for v in (x, y, radius, height)):
                 raise ValueError("give either box or x, y, radius, height, not both")
             try:
                 (bx0, bx1), (by0, by1), height = box
-                bx0, bx1, by0, by1 = (_finite("box", v, "m") for v in (bx0, bx1, by0, by1))
+                bx0, bx1, by0, by1 = (check_number("box", v, "m") for v in (bx0, bx1, by0, by1))
             except (TypeError, ValueError):
                 raise ValueError(f"box must be ((x0, x1), (y0, y1), height) of finite "
                                  f"numbers, got {box!r}") from None
@@ -389,53 +348,19 @@ class LavaFlow(Component):
             if bx0 < xmin or bx1 > xmax or by0 < ymin or by1 > ymax:
                 raise ValueError(f"box {box!r} reaches outside the grid "
                                  f"([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
-            height = _positive("box height", height, "m")
-            px = np.arange(bx0 + 0.5 * s, bx1, s)
-            py = np.arange(by0 + 0.5 * s, by1, s)
-            px, py = (a.ravel() for a in np.meshgrid(px, py))
-            what = "box"
+            height = check_number("box height", height, "m", low=0.0, strict=True)
+            self._method.add_box(bx0, bx1, by0, by1, height, temperature)
         else:
             if x is None or y is None or radius is None or height is None:
                 raise ValueError("add_lava needs x, y, radius and height, or box")
-            x = _finite("x", x, "m")
-            y = _finite("y", y, "m")
-            radius = _positive("radius", radius, "m")
-            height = _positive("height", height, "m")
+            x = check_number("x", x, "m")
+            y = check_number("y", y, "m")
+            radius = check_number("radius", radius, "m", low=0.0, strict=True)
+            height = check_number("height", height, "m", low=0.0, strict=True)
             if x - radius < xmin or x + radius > xmax or y - radius < ymin or y + radius > ymax:
                 raise ValueError(f"the cylinder at ({x}, {y}) with radius {radius} m reaches "
                                  f"outside the grid ([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
-            k = int(radius / s) + 1
-            offsets = (np.arange(-k, k) + 0.5) * s
-            ox, oy = (a.ravel() for a in np.meshgrid(offsets, offsets))
-            inside = ox**2 + oy**2 <= radius**2
-            px, py = x + ox[inside], y + oy[inside]
-            what = "radius"
-        if px.size == 0:
-            raise ValueError(f"the lava to add is smaller than one particle spacing ({s} m)")
-        kinds = np.array([self._terrain.node_kind_at(a, b) for a, b in zip(px, py)])
-        if np.any(kinds != FLOW):
-            raise ValueError(
-                f"the lava to add ({what}) reaches over closed or boundary nodes; "
-                "keep it over open core nodes")
-        n_layers = max(int(round(height / s)), 1)
-        ground = self._terrain.heights(px, py)
-        layers = (np.arange(n_layers) + 0.5) * s
-        pz = (ground[:, None] + layers[None, :]).ravel()
-        depth = np.broadcast_to(n_layers * s - layers, (px.size, n_layers)).ravel()
-        px = np.repeat(px, n_layers)
-        py = np.repeat(py, n_layers)
-        solver = self._solver
-        if solver.steps == 0:
-            self._thickness = max(self._thickness, n_layers * s)
-        if self._auto_sound_speed and solver.steps == 0:
-            wanted = self._sound_speed_for(n_layers * s, solver.gravity)
-            if wanted > solver.sound_speed:
-                old = solver.sound_speed
-                p = solver.particles
-                p.density[:] = solver.rest_density + (p.density - solver.rest_density) * (
-                    old / wanted) ** 2
-                solver.sound_speed = wanted
-        solver.add_particles(px, py, pz, temperature, depth=depth)
+            self._method.add_cylinder(x, y, radius, height, temperature)
         self._update_fields()
 
     # ----------------------------------------------------------------- run
@@ -443,96 +368,44 @@ class LavaFlow(Component):
         """Advance the flow by exactly ``dt`` simulated seconds (``dt = 0``
         does nothing, as Landlab's BMI wrapper expects).
 
-        The solver takes as many substeps as its stability conditions need;
-        grid fields are updated at the end. If the run goes unstable a
-        :class:`~landlab_lava.LavaFlowInstabilityError` is raised and the
-        fields keep the state of the last completed call.
+        The method takes as many substeps as its stability conditions need;
+        grid fields are updated at the end. The grid's
+        ``topographic__elevation`` and ``status_at_node`` are read as they
+        are at each call (another component may have changed them). If the
+        run goes unstable a :class:`~landlab_lava.LavaFlowInstabilityError`
+        is raised and the fields keep the state of the last completed call.
         """
-        dt = _positive("dt", dt, "s", allow_zero=True)
+        dt = check_number("dt", dt, "s", low=0.0)
         if progress is not None and not callable(progress):
             raise ValueError(f"progress must be a callable or None, got {progress!r}")
-        if self._method == "auto" and dt > 0:
-            self._choose_method()
-        self._solver.advance(dt, progress=progress)
+        if dt == 0:
+            return
+        self._method.set_terrain(self._terrain_view())
+        if self._method_name == "auto":
+            method, reason = auto.settle(self._method, self._settings["vents"], self._build)
+            if reason is not None:
+                self._method, self._method_name, self._method_reason = (
+                    method, method.name, reason)
+        self._method.advance(dt, progress=progress)
         self._update_fields()
 
-    def _choose_method(self):
-        """Settle ``method="auto"`` (see :func:`~landlab_lava.sph.scheme.choose_method`)."""
-        solver = self._solver
-        temperatures = [v.temperature for v in self._settings["vents"]]
-        temperatures += list(solver.particles.temperature)
-        if not temperatures:
-            return  # nothing to judge by yet
-        t = np.asarray(temperatures, dtype=float)
-        rheology = solver.rheology
-        if rheology.kind == "relaxation":
-            # (the solver has set the law's kernel second moment)
-            mu = rheology.equivalent_viscosity(t, rheology.second_moment, solver.rest_density)
-        else:
-            mu = rheology.viscosity(t)
-        mu = np.broadcast_to(np.asarray(mu, dtype=float), t.shape)
-        stiffest = float(mu.max())
-        if solver.yield_stress or solver.crust is not None:
-            # a yield strength (the law's or the crust's) drives the apparent
-            # viscosity of resting lava up to the cap
-            stiffest = float(rheology.max_viscosity)
-        method, reason = choose_method(solver.spacing, solver.sound_speed, solver.gravity,
-                                       self._thickness, float(mu.min()), stiffest,
-                                       solver.rest_density)
-        self._use_method(method, f"auto -> {reason}")
-
-    def _use_method(self, method, reason):
-        old = self._solver
-        if type(old) is not SOLVERS[method]:
-            self._solver = SOLVERS[method](**self._solver_args)
-            self._solver.restore(old.checkpoint())
-        self._method = method
-        self._method_reason = reason
-
-    def _all_particles(self):
-        """Liquid and solid particle arrays, concatenated."""
-        liquid = self._solver.particles
-        solid = self._solver.solid
-        if solid.n == 0:
-            return liquid.state()
-        a, b = liquid.state(), solid.state()
-        return {k: np.concatenate([a[k], b[k]]) for k in a}
-
     def _update_fields(self):
-        grid = self._grid
-        p = _Namespace(self._all_particles())
-        n_nodes = grid.number_of_nodes
-        thickness = np.empty(n_nodes)
-        solid = np.empty(n_nodes)
-        mean_t = np.empty(n_nodes)
-        top_z = np.empty(n_nodes)
-        top_t = np.empty(n_nodes)
-        t = self._terrain
-        particles_to_nodes(p.x, p.y, p.z, p.temperature, p.is_solid,
-                           self._solver.spacing, t.kind, t.x0, t.y0, t.dx, t.dy,
-                           thickness, solid, mean_t, top_z, top_t)
-        at = grid.at_node
-        at["lava__thickness"][:] = thickness
-        at["lava_deposit__thickness"][:] = solid
-        at["lava__mean_temperature"][:] = mean_t
-        if self._solver.crust is not None:
-            # the top of the lava is its crust's skin, far colder than its mean
-            skin = np.concatenate([self._solver.skin(self._solver.particles)[0],
-                                   self._solver.solid.temperature])
-            particles_to_nodes(p.x, p.y, p.z, skin, p.is_solid, self._solver.spacing,
-                               t.kind, t.x0, t.y0, t.dx, t.dy, np.empty(n_nodes),
-                               np.empty(n_nodes), np.empty(n_nodes), top_z, top_t)
-        at["lava_surface__temperature"][:] = top_t
+        at = self._grid.at_node
+        fields = self._method.node_fields()
+        for name, values in fields.items():
+            at[name][:] = values
+        thickness = fields["lava__thickness"]
         np.maximum(at["lava__max_thickness"], thickness, out=at["lava__max_thickness"])
         arrival = at["lava__arrival_time"]
         new = np.isnan(arrival) & (thickness >= self._arrival_thickness)
-        arrival[new] = self._solver.time
+        arrival[new] = self._method.time
         if self._update_topography:
+            solid = fields["lava_deposit__thickness"]
             at["topographic__elevation"] += solid - self._deposited
-            self._deposited = solid
+            self._deposited = solid.copy()
 
     # --------------------------------------------------------- checkpoints
-    CHECKPOINT_VERSION = 2
+    CHECKPOINT_VERSION = 3
 
     def save_checkpoint(self, path):
         """Save everything needed to continue this run to ``path``.
@@ -546,8 +419,8 @@ class LavaFlow(Component):
         state = {
             "version": self.CHECKPOINT_VERSION,
             "settings": self._settings,
-            "solver": self._solver.checkpoint(),
-            "method": (self._method, self._method_reason),
+            "method_state": self._method.checkpoint(),
+            "method": (self._method_name, self._method_reason),
             "fields": fields,
             "deposited": self._deposited.copy(),
             "grid_shape": tuple(self._grid.shape),
@@ -586,10 +459,11 @@ class LavaFlow(Component):
             grid.at_node["topographic__elevation"][:] = (
                 state["fields"]["topographic__elevation"] - state["deposited"])
         lava = cls(grid, **state["settings"])
-        method, reason = state["method"]
-        if method != "auto":
-            lava._use_method(method, reason)
-        lava._solver.restore(state["solver"])
+        name, reason = state["method"]
+        if name != "auto":
+            lava._method = lava._build(name)
+        lava._method_name, lava._method_reason = name, reason
+        lava._method.restore(state["method_state"])
         for name, values in state["fields"].items():
             grid.at_node[name][:] = values
         lava._deposited = state["deposited"].copy()
@@ -597,84 +471,46 @@ class LavaFlow(Component):
 
     # ----------------------------------------------------------- properties
     @property
+    def method(self):
+        """The method object doing the work (a
+        :class:`~landlab_lava.methods.base.LavaMethod`); its name is
+        ``stats["method"]``."""
+        return self._method
+
+    @property
     def time(self):
         """Simulated time so far (s)."""
-        return self._solver.time
+        return self._method.time
 
     @property
     def particle_spacing(self):
         """Particle spacing (m)."""
-        return self._solver.spacing
+        return self._settings["particle_spacing"]
 
     @property
     def sound_speed(self):
         """Numerical speed of sound (m/s)."""
-        return self._solver.sound_speed
+        return self._method.sound_speed
 
     @property
     def rheology(self):
         """The rheology law."""
-        return self._solver.rheology
+        return self._settings["rheology"]
 
     @property
     def thermal(self):
         """The heat-transfer parameters (``None`` if isothermal)."""
-        return self._solver.thermal
+        return self._settings["thermal"] or None
 
     @property
     def particles(self):
         """The particles, liquid then solid, as an :class:`xarray.Dataset` on
         dimension ``particle`` (coordinate: a particle's lasting identity)."""
-        solver = self._solver
-        p = _Namespace(self._all_particles())
-        p.is_surface[: solver.particles.n] = solver.surface_flags()
-        n = p.x.shape[0]
-        if solver.yield_stress:
-            viscosity = solver.rheology.apparent_viscosity(p.temperature, p.strain_rate)
-        else:
-            viscosity = solver.rheology.viscosity(p.temperature)
-        viscosity = np.broadcast_to(np.asarray(viscosity, dtype=float), (n,))
-        units = {"x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
-                 "temperature": "degC", "density": "kg/m3"}
-        data = {name: ("particle", getattr(p, name), {"units": u})
-                for name, u in units.items()}
-        data["viscosity"] = ("particle", viscosity.copy(), {"units": "Pa s"})
-        data["strain_rate"] = ("particle", p.strain_rate, {"units": "1/s"})
-        data["is_surface"] = ("particle", p.is_surface)
-        data["is_solid"] = ("particle", p.is_solid)
-        if solver.crust is not None:
-            skin, crust = solver.skin(solver.particles)
-            data["skin_temperature"] = ("particle", np.concatenate(
-                [skin, solver.solid.temperature]), {"units": "degC"})
-            data["crust_thickness"] = ("particle", np.concatenate(
-                [crust, np.zeros(solver.solid.n)]), {"units": "m"})
-        return xr.Dataset(data, coords={"particle": p.ident},
-                          attrs={"time": solver.time, "particle_spacing": solver.spacing})
+        return self._method.particles_dataset()
 
     @property
     def stats(self):
         """Counters of the run: steps, last ``dt``, particles, volumes (m3),
-        wall time (s) and what limits the step."""
-        s = self._solver
-        vp = s.particle_volume
-        n_active = s.particles.n
-        return {
-            "steps": s.steps,
-            "dt": s.last_dt,
-            "dt_min": s.smallest_dt if s.steps else math.nan,
-            "dt_limit": s.last_limit,
-            "n_particles": n_active + s.solid.n,
-            "n_active": n_active,
-            "n_solid": s.solid.n,
-            "n_viscosity_capped": s.n_capped,
-            "particle_steps": s.particle_steps,
-            "erupted_volume": s.erupted_volume,
-            "emitted_volume": s.emitted_count * vp,
-            "added_volume": s.added_count * vp,
-            "lost_volume": s.lost_count * vp,
-            "wall_time": s.wall_time,
-            "sound_speed": s.sound_speed,
-            "method": self._method,
-            "method_reason": self._method_reason,
-            **getattr(s, "solver_stats", {}),
-        }
+        wall time (s), what limits the step, and the method and why."""
+        return {**self._method.stats(), "method": self._method_name,
+                "method_reason": self._method_reason}

@@ -34,13 +34,14 @@ column farther than ``s`` is skipped. For a thick flow that visits about
 3.5 times the sphere's volume instead of the 27 / 4.19 = 6.4 times of whole
 3 x 3 x 3 cells.
 
-``cell_start`` in :meth:`ColumnGrid.arrays` is the start of every
+``cell_start`` in :meth:`ColumnGrid.bundle` is the start of every
 sub-layer (``SUBLAYERS * n_cells + 1`` entries); :func:`column_run` and
 :func:`column_span` read how many sub-layers a layer has from its length,
 so a grid without sub-layers (``cell_start`` of ``n_cells + 1``) works too.
 The attribute ``ColumnGrid.cell_start`` keeps the per-layer starts.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -196,47 +197,50 @@ def column_span(tx, ty, pz, jx, jy, ncx, cell_size, base, column_start, cell_sta
 
 
 @njit(cache=True, inline="always")
-def candidate_runs(px, py, pz, x0, y0, cell_size, ncx, ncy, base,
-                   column_start, cell_start, run_start, run_stop):
-    """Fill ``run_start``/``run_stop`` with the sorted-index runs that hold
-    every particle closer than ``cell_size`` to ``(px, py, pz)``.
+def column_coordinates(px, py, columns):
+    """``(tx, ty)``: a point's horizontal coordinates in column units, the
+    first argument of :func:`neighbour_run`."""
+    inv = 1.0 / columns.cell_size
+    return (px - columns.x0) * inv, (py - columns.y0) * inv
 
-    Returns the number of runs (at most :data:`MAX_RUNS`). The runs are a
-    superset: callers still test the distance. The solver's kernels walk the
-    same runs inline (:func:`column_span`, or :func:`home_column` and
-    :func:`column_run` for the 3 x 3 x 3-cell superset).
+
+@njit(cache=True, inline="always")
+def neighbour_run(k, tx, ty, pz, columns):
+    """The neighbour walk: run ``k`` (0 to ``MAX_RUNS - 1``) of sorted
+    indices ``(start, stop)`` around a point that together hold every
+    particle closer than the search radius.
+
+    The one way every kernel visits neighbours::
+
+        tx, ty = column_coordinates(px, py, columns)
+        for k in range(MAX_RUNS):
+            start, stop = neighbour_run(k, tx, ty, pz, columns)
+            for j in range(start, stop):
+                ...  # test the distance: the runs are a superset
+
+    Run ``k`` is column ``(cx - 1 + k % 3, cy - 1 + k // 3)`` around the
+    point's own column ``(cx, cy)``, cut to the part of the search sphere
+    above it (:func:`column_span`); outside the window it is empty.
+    ``columns`` is :meth:`ColumnGrid.bundle`.
     """
-    inv = 1.0 / cell_size
-    tx = (px - x0) * inv
-    ty = (py - y0) * inv
-    cx = int(math.floor(tx))
-    cy = int(math.floor(ty))
-    n_runs = 0
-    for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-        for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-            start, stop = column_span(tx, ty, pz, jx, jy, ncx, cell_size, base,
-                                      column_start, cell_start)
-            if stop > start:
-                run_start[n_runs] = start
-                run_stop[n_runs] = stop
-                n_runs += 1
-    return n_runs
+    jx = int(math.floor(tx)) - 1 + k % 3
+    jy = int(math.floor(ty)) - 1 + k // 3
+    if jx < 0 or jx >= columns.ncx or jy < 0 or jy >= columns.ncy:
+        return 0, 0
+    return column_span(tx, ty, pz, jx, jy, columns.ncx, columns.cell_size, columns.base,
+                       columns.column_start, columns.cell_start)
 
 
 @njit(cache=True)
-def _neighbour_lists(x, y, z, radius, cell_size, x0, y0, ncx, ncy, base,
-                     column_start, cell_start):
+def _neighbour_lists(x, y, z, radius, columns):
     n = x.shape[0]
     r2max = radius * radius
-    run_start = np.empty(MAX_RUNS, dtype=np.int64)
-    run_stop = np.empty(MAX_RUNS, dtype=np.int64)
     count = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
-        n_runs = candidate_runs(x[i], y[i], z[i], x0, y0, cell_size, ncx, ncy,
-                                base, column_start, cell_start, run_start,
-                                run_stop)
-        for r in range(n_runs):
-            for j in range(run_start[r], run_stop[r]):
+        tx, ty = column_coordinates(x[i], y[i], columns)
+        for r in range(MAX_RUNS):
+            start, stop = neighbour_run(r, tx, ty, z[i], columns)
+            for j in range(start, stop):
                 if j == i:
                     continue
                 dx = x[i] - x[j]
@@ -248,12 +252,11 @@ def _neighbour_lists(x, y, z, radius, cell_size, x0, y0, ncx, ncy, base,
         count[i + 1] += count[i]
     neighbours = np.empty(count[n], dtype=np.int64)
     for i in range(n):
-        n_runs = candidate_runs(x[i], y[i], z[i], x0, y0, cell_size, ncx, ncy,
-                                base, column_start, cell_start, run_start,
-                                run_stop)
+        tx, ty = column_coordinates(x[i], y[i], columns)
         k = count[i]
-        for r in range(n_runs):
-            for j in range(run_start[r], run_stop[r]):
+        for r in range(MAX_RUNS):
+            start, stop = neighbour_run(r, tx, ty, z[i], columns)
+            for j in range(start, stop):
                 if j == i:
                     continue
                 dx = x[i] - x[j]
@@ -263,6 +266,11 @@ def _neighbour_lists(x, y, z, radius, cell_size, x0, y0, ncx, ncy, base,
                     neighbours[k] = j
                     k += 1
     return count, neighbours
+
+
+#: The column grid as the numba kernels take it (:meth:`ColumnGrid.bundle`).
+Columns = namedtuple("Columns", ["x0", "y0", "cell_size", "ncx", "ncy", "base",
+                                 "column_start", "cell_start"])
 
 
 class ColumnGrid:
@@ -329,13 +337,12 @@ class ColumnGrid:
         lowest to its highest particle."""
         return int(self.column_start[-1])
 
-    def arrays(self):
-        """The tuple the numba kernels take: ``(x0, y0, cell_size, ncx, ncy,
-        base, column_start, cell_start)``, where ``cell_start`` is the start
-        of every sub-layer (see the module docstring); pass it on to
-        :func:`column_run` / :func:`column_span`."""
-        return (self.x0, self.y0, self.cell_size, self.ncx, self.ncy,
-                self.base, self.column_start, self.fine_start)
+    def bundle(self):
+        """The :data:`Columns` the numba kernels take, whose ``cell_start``
+        is the start of every sub-layer (see the module docstring), for
+        :func:`neighbour_run`."""
+        return Columns(float(self.x0), float(self.y0), float(self.cell_size), int(self.ncx),
+                       int(self.ncy), self.base, self.column_start, self.fine_start)
 
     def neighbour_lists(self, x, y, z):
         """Neighbours closer than ``cell_size`` of every particle, as CSR.
@@ -347,6 +354,4 @@ class ColumnGrid:
         """
         if not self._built:
             raise RuntimeError("call build() before neighbour_lists()")
-        return _neighbour_lists(x, y, z, self.radius, self.cell_size, self.x0, self.y0,
-                                self.ncx, self.ncy, self.base,
-                                self.column_start, self.fine_start)
+        return _neighbour_lists(x, y, z, self.radius, self.bundle())

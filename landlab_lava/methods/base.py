@@ -64,11 +64,8 @@ class LavaMethod:
 
     #: The method's name, as ``method=`` takes it.
     name = ""
-
-    @property
-    def time(self):
-        """Simulated seconds so far."""
-        raise NotImplementedError
+    #: Simulated seconds so far (an attribute of every method).
+    time = 0.0
 
     def add_cylinder(self, x, y, radius, height, temperature):
         """Add resting lava: a cylinder of ``radius`` and ``height`` (m)
@@ -100,7 +97,7 @@ class LavaMethod:
         """A dict with at least :data:`STATS_KEYS`."""
         raise NotImplementedError
 
-    def particles(self):
+    def particles_dataset(self):
         """An :class:`xarray.Dataset` on dimension ``particle`` (empty for a
         grid method)."""
         raise NotImplementedError

@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..sph.kernels import SMOOTHING_RATIO, wendland_f, wendland_w
+from ..methods.sph.kernels import SMOOTHING_RATIO, wendland_f, wendland_w
 
 __all__ = ["ISO_LEVEL", "CellList", "colour_field", "surface_samples"]
 

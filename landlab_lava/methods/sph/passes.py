@@ -1,9 +1,12 @@
 """The interaction pass: every pairwise SPH term in one gather loop.
 
-Each term is a small inline function in its own module (:mod:`.pressure`,
-:mod:`.density`, :mod:`.viscosity`, :mod:`.thermal`), tested alone against a
-NumPy reference; this loop composes them so that the neighbours are visited
-once per step.
+Each term is a small inline function in its own module of :mod:`.terms`
+(:mod:`~.terms.pressure`, :mod:`~.terms.density`, :mod:`~.terms.viscosity`,
+:mod:`~.terms.conduction`), tested alone against a NumPy reference; this
+loop composes the ones a method names in its
+:data:`~landlab_lava.methods.sph.bundles.PairTerms`, so that the neighbours
+are visited once per step (through the column grid's one neighbour walk,
+:func:`~landlab_lava.grids.column_grid.neighbour_run`).
 
 For each particle ``i`` (in parallel, no write races: each thread writes only
 its own particle) the loop visits its neighbours once through the column
@@ -41,7 +44,8 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
   ``grad v_i = sum_j V_j (v_j - v_i) (x) grad W_ij`` plus the ground's
   share, for yield-strength rheologies;
 
-then the ground and wall pressure terms of :mod:`.boundary` and gravity.
+then the ground and wall pressure terms of :mod:`.ground` (over the planes of
+:func:`~.ground.boundary_planes`) and gravity.
 The wall's density rate ``rho_i (v_i . n) A`` is added by the integrator
 with the *new* velocity, which makes the particle-wall "spring" symplectic
 (with the old velocity a lone particle on the ground gains energy every
@@ -71,14 +75,13 @@ import math
 
 from numba import njit, prange, uint64
 
-from ..grids.column_grid import column_span
-from ..grids.terrain import ground_height_normal, wall_distances, wall_face
-from .boundary import wall_functions
-from .density import continuity_rate, density_diffusion_rate
+from ...grids.column_grid import MAX_RUNS, column_coordinates, neighbour_run
+from .ground import N_PLANES, boundary_planes, wall_functions
 from .kernels import wendland_f, wendland_w
-from .pressure import pressure_acceleration
-from .thermal import conduction_pair
-from .viscosity import artificial_acceleration, laminar_acceleration
+from .terms.conduction import conduction_pair
+from .terms.density import continuity_rate, density_diffusion_rate
+from .terms.pressure import pressure_acceleration
+from .terms.viscosity import artificial_acceleration, laminar_acceleration
 
 
 @njit(cache=True, inline="always")
@@ -96,28 +99,47 @@ def _plane_acceleration(pressure_over_rho, g_dot_n, a_fun, b_fun, t_fun):
 
 
 @njit(parallel=True, cache=True)
-def interaction_rates(
-    x, y, z, vx, vy, vz, density, pressure, viscosity, temperature,
-    mass, h, sound_speed, rest_density, gravity, delta, artificial_viscosity,
-    relaxation, conductivity, heat_capacity, slip_length, spacing, strain,
-    col_x0, col_y0, cell_size, ncx, ncy, base, column_start, cell_start,
-    ground, kind, tx0, ty0, tdx, tdy, wall_table,
-    accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
-    temperature_rate, strain_rate,
-):
-    """Accelerations, density rates and kernel mean velocities (see module).
+def interaction_rates(state, pressure, viscosity, constants, terms, columns, ground, rates):
+    """Accelerations, density rates, kernel mean velocities, temperature and
+    strain rates (see module) of the terms ``terms`` names.
 
-    All particle arrays are in the column grid's sorted order; the outputs
-    are overwritten.
+    Parameters
+    ----------
+    state : State
+        Particle arrays in the column grid's sorted order.
+    pressure, viscosity : ndarray
+        Per-particle pressure (Pa) and viscosity (Pa s).
+    constants : Constants
+    terms : PairTerms
+    columns : Columns
+    ground : Ground
+    rates : Rates
+        Overwritten (``mean_v*`` only with ``terms.relaxation``,
+        ``strain_rate`` only with ``terms.strain``).
     """
+    x, y, z = state.x, state.y, state.z
+    vx, vy, vz = state.vx, state.vy, state.vz
+    density = state.density
+    temperature = state.temperature
+    # (the outputs are taken out of their tuple: numba's parallel loops
+    # drop stores into an array reached through a tuple's attribute)
+    accel_x, accel_y, accel_z = rates.ax, rates.ay, rates.az
+    density_rate = rates.density_rate
+    mean_vx, mean_vy, mean_vz = rates.mean_vx, rates.mean_vy, rates.mean_vz
+    temperature_rate = rates.temperature_rate
+    strain_rate = rates.strain_rate
+    mass = constants.mass
+    h = constants.h
+    sound_speed = constants.sound_speed
+    gravity = constants.gravity
     n = x.shape[0]
     support2 = 4.0 * h * h
     eta2 = 0.01 * h * h
     stiffness = sound_speed * sound_speed
-    diffusion = 2.0 * delta * h * sound_speed
+    diffusion = 2.0 * constants.delta * h * sound_speed
+    alpha = constants.alpha
+    rest_density = constants.rest_density
     w_self = wendland_w(0.0, h)
-    conduction = conductivity > 0.0
-    inv_cell = 1.0 / cell_size
     for i in prange(n):
         xi = x[i]
         yi = y[i]
@@ -149,115 +171,104 @@ def interaction_rates(
         swx = sw * vxi
         swy = sw * vyi
         swz = sw * vzi
-        # the 3 x 3 columns around i, each cut to the search sphere
-        tx = (xi - col_x0) * inv_cell
-        ty = (yi - col_y0) * inv_cell
+        tx, ty = column_coordinates(xi, yi, columns)
         i_index = uint64(i)
-        cx = int(math.floor(tx))
-        cy = int(math.floor(ty))
-        for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                start, stop = column_span(tx, ty, zi, jx, jy, ncx, cell_size, base,
-                                          column_start, cell_start)
-                # unsigned indices: no negative-index wraparound on the loads
-                # (measured 13 % of the pass)
-                for j in range(uint64(start), uint64(stop)):
-                    if j == i_index:
-                        continue
-                    dx = xi - x[j]
-                    dy = yi - y[j]
-                    dz = zi - z[j]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    if r2 >= support2:
-                        continue
-                    r = math.sqrt(r2)
-                    f = wendland_f(r, h)
-                    rhoj = density[j]
-                    vol_j = mass / rhoj
-                    dvx = vxi - vx[j]
-                    dvy = vyi - vy[j]
-                    dvz = vzi - vz[j]
+        for run in range(MAX_RUNS):
+            start, stop = neighbour_run(run, tx, ty, zi, columns)
+            # unsigned indices: no negative-index wraparound on the loads
+            # (measured 13 % of the pass)
+            for j in range(uint64(start), uint64(stop)):
+                if j == i_index:
+                    continue
+                dx = xi - x[j]
+                dy = yi - y[j]
+                dz = zi - z[j]
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= support2:
+                    continue
+                r = math.sqrt(r2)
+                f = wendland_f(r, h)
+                rhoj = density[j]
+                vol_j = mass / rhoj
+                dvx = vxi - vx[j]
+                dvy = vyi - vy[j]
+                dvz = vzi - vz[j]
+                px = py = pz = 0.0
+                qx = qy = qz = 0.0
+                if terms.pressure:
                     px, py, pz = pressure_acceleration(mass, p_term, pressure[j], rhoj,
                                                        f, dx, dy, dz)
+                if terms.artificial_viscosity:
                     qx, qy, qz = artificial_acceleration(
-                        mass, artificial_viscosity, h, sound_speed, rhoi, rhoj, f, r2,
-                        eta2, dvx, dvy, dvz, dx, dy, dz)
-                    ax += px + qx
-                    ay += py + qy
-                    az += pz + qz
-                    drho += continuity_rate(mass, dvx, dvy, dvz, f, dx, dy, dz)
-                    drho += density_diffusion_rate(
-                        diffusion, vol_j, rhoi, rhoj,
-                        rest_density * gravity * dz / stiffness, f)
-                    if conduction:
-                        dtemp += conduction_pair(vol_j, ti, temperature[j], f, r2, eta2)
-                    if strain:
-                        # grad v = sum V_j (v_j - v_i) (x) F x_ij
-                        vf = -vol_j * f
-                        (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
-                            gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz,
-                            vf * dvx, vf * dvy, vf * dvz, dx, dy, dz)
-                    if relaxation:
-                        w = vol_j * wendland_w(r, h)
-                        sw += w
-                        swx += w * vx[j]
-                        swy += w * vy[j]
-                        swz += w * vz[j]
-                    else:
-                        lx, ly, lz = laminar_acceleration(
-                            mass, mui, viscosity[j], rhoi, rhoj, f, r2, eta2,
-                            dvx, dvy, dvz)
-                        ax += lx
-                        ay += ly
-                        az += lz
+                        mass, alpha, h, sound_speed, rhoi, rhoj, f, r2, eta2,
+                        dvx, dvy, dvz, dx, dy, dz)
+                ax += px + qx
+                ay += py + qy
+                az += pz + qz
+                drho += continuity_rate(mass, dvx, dvy, dvz, f, dx, dy, dz)
+                if terms.density_diffusion:
+                    drho += density_diffusion_rate(diffusion, vol_j, rhoi, rhoj,
+                                                   rest_density * gravity * dz / stiffness, f)
+                if terms.conduction:
+                    dtemp += conduction_pair(vol_j, ti, temperature[j], f, r2, eta2)
+                if terms.strain:
+                    # grad v = sum V_j (v_j - v_i) (x) F x_ij
+                    vf = -vol_j * f
+                    (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
+                        gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz,
+                        vf * dvx, vf * dvy, vf * dvz, dx, dy, dz)
+                if terms.relaxation:
+                    w = vol_j * wendland_w(r, h)
+                    sw += w
+                    swx += w * vx[j]
+                    swy += w * vy[j]
+                    swz += w * vz[j]
+                if terms.laminar_viscosity:
+                    lx, ly, lz = laminar_acceleration(
+                        mass, mui, viscosity[j], rhoi, rhoj, f, r2, eta2,
+                        dvx, dvy, dvz)
+                    ax += lx
+                    ay += ly
+                    az += lz
 
-        # the ground below: a plane through the bilinear surface
-        zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,
-                                                 ty0, tdx, tdy)
-        d = (zi - zg) * gnz
-        fa, fb, ft = wall_functions(d, h, wall_table)
-        if fa != 0.0:
+        # the ground below and the walls: the missing half-space's pressure
+        # and its share of gravity (semi-analytical wall, see .ground)
+        planes = boundary_planes(xi, yi, zi, ground)
+        for k in range(N_PLANES):
+            d, gnx, gny, gnz = planes[k]
+            fa, fb, ft = wall_functions(d, h, ground.table)
+            if fa == 0.0:
+                continue
             g_dot_n = -gravity * gnz
-            normal, tang = _plane_acceleration(pressure[i] / rhoi, g_dot_n,
-                                               fa, fb, ft)
+            normal, tang = _plane_acceleration(pressure[i] / rhoi, g_dot_n, fa, fb, ft)
             # tangential part of gravity: g - (g.n) n
             ax += normal * gnx + tang * (-g_dot_n * gnx)
             ay += normal * gny + tang * (-g_dot_n * gny)
             az += normal * gnz + tang * (-gravity - g_dot_n * gnz)
-            if strain:
-                # the wall's share: its Navier-slip velocity, v_w - v_i =
+            if terms.strain and k == 0:
+                # the ground's share: its Navier-slip velocity, v_w - v_i =
                 # -v_t s / (d + slip), gives -v_t (x) n B / (d + slip)
                 vn = vxi * gnx + vyi * gny + vzi * gnz
-                c = -fb / (max(d, 0.5 * spacing) + slip_length)
+                c = -fb / (max(d, 0.5 * constants.spacing) + constants.slip_length)
                 (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
                     gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz,
                     c * (vxi - vn * gnx), c * (vyi - vn * gny), c * (vzi - vn * gnz),
                     gnx, gny, gnz)
-        # vertical wall faces of closed nodes, normals into the lava
-        dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
-        for k in range(4):
-            dk, wnx, wny = wall_face(k, dw, de, ds, dn)
-            fa, fb, ft = wall_functions(dk, h, wall_table)
-            if fa == 0.0:
-                continue
-            normal, tang = _plane_acceleration(pressure[i] / rhoi, 0.0, fa, fb, ft)
-            az += tang * (-gravity)
-            ax += normal * wnx
-            ay += normal * wny
 
         accel_x[i] = ax
         accel_y[i] = ay
         accel_z[i] = az - gravity
         density_rate[i] = drho
-        temperature_rate[i] = 2.0 * conductivity * dtemp / (rhoi * heat_capacity)
-        if strain:
+        temperature_rate[i] = (2.0 * constants.conductivity * dtemp
+                                     / (rhoi * constants.heat_capacity))
+        if terms.strain:
             # |D| = sqrt(2 D:D), D the symmetric part of G
             dxy = 0.5 * (gxy + gyx)
             dxz = 0.5 * (gxz + gzx)
             dyz = 0.5 * (gyz + gzy)
             strain_rate[i] = math.sqrt(2.0 * (gxx * gxx + gyy * gyy + gzz * gzz)
-                                       + 4.0 * (dxy * dxy + dxz * dxz + dyz * dyz))
-        if relaxation:
+                                             + 4.0 * (dxy * dxy + dxz * dxz + dyz * dyz))
+        if terms.relaxation:
             mean_vx[i] = swx / sw
             mean_vy[i] = swy / sw
             mean_vz[i] = swz / sw

@@ -18,7 +18,7 @@ class Particles:
 
     Examples
     --------
-    >>> from landlab_lava.sph.particles import Particles
+    >>> from landlab_lava.methods.sph.particles import Particles
     >>> p = Particles()
     >>> p.append(x=[0.0, 1.0], y=[0.0, 0.0], z=[0.5, 0.5], density=2500.0,
     ...          temperature=1100.0)

@@ -4,6 +4,8 @@ import numbers
 
 import numpy as np
 
+from .checks import check_number
+
 SURFACE_LAWS = ("radiative", "stora1999")
 
 
@@ -67,25 +69,19 @@ class Thermal:
                  ground_temperature=25.0, ground_conductivity=1.0,
                  solidus=980.0, surface_law="radiative", stora_coefficient=10.0,
                  crust=None):
-        self.conductivity = _number("conductivity", conductivity, 0.0, None, "W/m/K")
-        self.heat_capacity = _number("heat_capacity", heat_capacity, 0.0, None, "J/kg/K",
-                                     strict=True)
-        self.emissivity = _number("emissivity", emissivity, 0.0, 1.0, "")
-        self.convection_coefficient = _number(
-            "convection_coefficient", convection_coefficient, 0.0, None, "W/m2/K")
-        self.air_temperature = _number("air_temperature", air_temperature, -273.15,
-                                       None, "degC")
-        self.ground_temperature = _number("ground_temperature", ground_temperature,
-                                          -273.15, None, "degC")
-        self.ground_conductivity = _number("ground_conductivity", ground_conductivity,
-                                           0.0, None, "W/m/K")
-        self.solidus = _number("solidus", solidus, -273.15, None, "degC")
+        self.conductivity = check_number("conductivity", conductivity, "W/m/K", low=0.0)
+        self.heat_capacity = check_number("heat_capacity", heat_capacity, "J/kg/K", low=0.0, strict=True)
+        self.emissivity = check_number("emissivity", emissivity, low=0.0, high=1.0)
+        self.convection_coefficient = check_number("convection_coefficient", convection_coefficient, "W/m2/K", low=0.0)
+        self.air_temperature = check_number("air_temperature", air_temperature, "degC", low=-273.15)
+        self.ground_temperature = check_number("ground_temperature", ground_temperature, "degC", low=-273.15)
+        self.ground_conductivity = check_number("ground_conductivity", ground_conductivity, "W/m/K", low=0.0)
+        self.solidus = check_number("solidus", solidus, "degC", low=-273.15)
         if surface_law not in SURFACE_LAWS:
             raise ValueError(f"surface_law must be one of {', '.join(map(repr, SURFACE_LAWS))}; "
                              f"got {surface_law!r}")
         self.surface_law = surface_law
-        self.stora_coefficient = _number("stora_coefficient", stora_coefficient, 0.0,
-                                         None, "W/m2/K")
+        self.stora_coefficient = check_number("stora_coefficient", stora_coefficient, "W/m2/K", low=0.0)
         if crust is True:
             crust = Crust()
         elif crust is False:
@@ -103,17 +99,9 @@ class Thermal:
         return f"Thermal({fields})"
 
 
-def _number(name, value, low, high, unit, strict=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    value = float(value)
-    if high is not None:
-        if not (low <= value <= high):
-            raise ValueError(f"{name} must be a number in [{low:g}, {high:g}]{unit}, got {value!r}")
-    elif value < low or (strict and value == low):
-        raise ValueError(f"{name} must be {'>' if strict else '>='} {low:g} {unit}, got {value!r}")
-    return value
-
+STEFAN_BOLTZMANN = 5.670374419e-8
+#: 0 degC in kelvin.
+KELVIN = 273.15
 
 #: Shape factor of the skin's heat-balance integral: with the quadratic
 #: profile ``T(z) = Ts + (T - Ts)(2 z/d - z^2/d^2)`` (z < d) the heat lost is
@@ -184,7 +172,7 @@ class Crust:
     Examples
     --------
     >>> from landlab_lava import Thermal
-    >>> from landlab_lava.thermal import Crust
+    >>> from landlab_lava.params.thermal import Crust
     >>> crust = Crust()
     >>> thermal = Thermal(crust=crust)
     >>> ts = crust.skin_temperature(thermal, 1150.0, 0.0)   # not yet exposed
@@ -216,12 +204,11 @@ class Crust:
     """
 
     def __init__(self, strength=1e6, temperature=None, regularisation=1000.0):
-        self.strength = _number("strength", strength, 0.0, None, "Pa")
+        self.strength = check_number("strength", strength, "Pa", low=0.0)
         if temperature is not None:
-            temperature = _number("temperature", temperature, -273.15, None, "degC")
+            temperature = check_number("temperature", temperature, "degC", low=-273.15)
         self.temperature = temperature
-        self.regularisation = _number("regularisation", regularisation, 0.0, None, "s",
-                                      strict=True)
+        self.regularisation = check_number("regularisation", regularisation, "s", low=0.0, strict=True)
 
     def base_temperature(self, thermal):
         """The crust's base temperature ``Tc`` (degC) for ``thermal``."""
@@ -240,18 +227,18 @@ class Crust:
         """``(Ts, d, dc)``: skin temperature (degC), thermal boundary layer
         and crust thickness (m), broadcast over ``temperature`` and
         ``surface_heat``."""
-        from .sph.thermal import skin_state
+        from ..methods.sph.terms.crust import Skin, skin_state
 
         t, e = np.broadcast_arrays(np.asarray(temperature, dtype=float),
                                    np.asarray(surface_heat, dtype=float))
         shape = t.shape
         out = skin_state(np.ascontiguousarray(t).ravel(), np.ascontiguousarray(e).ravel(),
-                         *self.skin_constants(thermal, density))
+                         Skin(*self.skin_constants(thermal, density)))
         return [a.reshape(shape)[()] for a in out]
 
     def skin_constants(self, thermal, density):
         """``(k, rho c, eps, h, Ta, Tc)``, the constants of the skin kernels
-        of :mod:`landlab_lava.sph.thermal`, in their order."""
+        of :mod:`landlab_lava.methods.sph.terms.crust` (its ``Skin``), in their order."""
         return (thermal.conductivity, float(density) * thermal.heat_capacity,
                 thermal.emissivity, thermal.convection_coefficient,
                 thermal.air_temperature, self.base_temperature(thermal))

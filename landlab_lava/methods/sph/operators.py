@@ -13,7 +13,7 @@ manner of Weiler et al. 2018). The laminar term of the explicit scheme,
 weights ``w_ij = -m (mu_i + mu_j) / (rho_i rho_j) F_ij r^2 / (r^2 + 0.01 h^2)
 >= 0`` (:func:`viscous_weights`), symmetric in ``i, j``. The ground and
 walls add a 3 x 3 block ``D_i = sum_planes K_n n n^T + K_t (I - n n^T)``
-per particle (the semi-analytical wall drag of :mod:`.boundary`,
+per particle (the semi-analytical wall drag of :mod:`.ground`,
 :func:`wall_terms`). The step solves ``(I + dt (L + D)) v = b``
 (:func:`apply_viscous_operator`) by Jacobi-preconditioned conjugate
 gradients (:func:`viscous_solve`); ``I + dt (L + D)`` is symmetric positive
@@ -61,9 +61,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..grids.terrain import ground_height_normal, wall_distances, wall_face
-from .boundary import hidden_share, wall_functions
+from collections import namedtuple
+
+from .ground import N_PLANES, boundary_planes, hidden_share, wall_functions
 from .kernels import wendland_f, wendland_w
+
+#: One step's neighbour pairs: CSR ``offsets`` and ``neighbours`` (from
+#: :meth:`~landlab_lava.grids.column_grid.ColumnGrid.neighbour_lists`), and
+#: per pair the kernel factor ``F_ij`` and the squared distance
+#: (:func:`pair_factors`).
+Pairs = namedtuple("Pairs", ["offsets", "neighbours", "factors", "distance2"])
 
 @njit(parallel=True, cache=True)
 def pair_factors(x, y, z, h, offsets, neighbours, out, distance2):
@@ -89,7 +96,7 @@ def lattice_kernel_sum(spacing, h):
 
     Examples
     --------
-    >>> from landlab_lava.sph.implicit import lattice_kernel_sum
+    >>> from landlab_lava.methods.sph.operators import lattice_kernel_sum
     >>> round(lattice_kernel_sum(1.0, 1.2), 4)  # near 1, as W integrates to 1
     1.0175
     """
@@ -103,39 +110,37 @@ def lattice_kernel_sum(spacing, h):
 
 
 @njit(parallel=True, cache=True)
-def summation_density(x, y, z, mass, h, offsets, distance2, lattice_sum, ground, kind,
-                      tx0, ty0, tdx, tdy, wall_table, out, hidden_out):
+def summation_density(x, y, z, mass, h, pairs, lattice_sum, ground, out, hidden_out):
     """``out_i = m sum_j W_ij / (L (1 - G_i))``, self included: the density
     of the particles as they stand, with ``G_i`` the share of the kernel the
-    ground and walls hide (:func:`~.boundary.hidden_share`; at most 0.5 is
+    ground and walls hide (:func:`~.ground.hidden_share`; at most 0.5 is
     made up for) and ``L`` the :func:`lattice_kernel_sum`, so that lava on
     its lattice is at ``m / s^3``, the rest density. A particle at a free
     surface reads below it: nothing holds it there. ``hidden_out`` receives
     ``G_i``."""
+    offsets = pairs.offsets
+    distance2 = pairs.distance2
     for i in prange(x.shape[0]):
         total = wendland_w(0.0, h)
         for k in range(offsets[i], offsets[i + 1]):
             total += wendland_w(math.sqrt(distance2[k]), h)
-        zg, gnx, gny, gnz = ground_height_normal(x[i], y[i], ground, kind, tx0, ty0,
-                                                 tdx, tdy)
-        hidden = hidden_share((z[i] - zg) * gnz, h, wall_table)
-        dw, de, ds, dn = wall_distances(x[i], y[i], kind, tx0, ty0, tdx, tdy, 2.0 * h)
-        for f in range(4):
-            dk, _, _ = wall_face(f, dw, de, ds, dn)
-            hidden += hidden_share(dk, h, wall_table)
+        planes = boundary_planes(x[i], y[i], z[i], ground)
+        hidden = 0.0
+        for p in range(N_PLANES):
+            hidden += hidden_share(planes[p][0], h, ground.table)
         out[i] = mass * total / (lattice_sum * (1.0 - min(hidden, 0.5)))
         hidden_out[i] = hidden
     return out
 
 
 @njit(parallel=True, cache=True)
-def viscous_weights(density, viscosity, mass, h, offsets, neighbours, factors, distance2,
-                    out):
+def viscous_weights(density, viscosity, mass, h, pairs, out):
     """``out[k] = w_ij = -m (mu_i + mu_j) / (rho_i rho_j) F_ij r^2 / (r^2 + 0.01 h^2)``.
 
     The weights of the Morris viscous operator as a graph Laplacian; they are
     symmetric in ``i, j`` and never negative (``F <= 0``).
     """
+    offsets, neighbours, factors, distance2 = pairs
     eta2 = 0.01 * h * h
     for i in prange(density.shape[0]):
         for k in range(offsets[i], offsets[i + 1]):
@@ -159,8 +164,7 @@ def _add_drag(block, i, nx, ny, nz, normal_coefficient, tangential_coefficient):
 
 
 @njit(parallel=True, cache=True)
-def wall_terms(x, y, z, density, viscosity, h, spacing, slip_length,
-               ground, kind, tx0, ty0, tdx, tdy, wall_table, drag, wall_gradient):
+def wall_terms(x, y, z, density, viscosity, constants, ground, drag, wall_gradient):
     """The ground's and walls' shares of the implicit operators.
 
     ``drag[:, i]`` (xx, yy, zz, xy, xz, yz) is the block
@@ -169,35 +173,27 @@ def wall_terms(x, y, z, density, viscosity, h, spacing, slip_length,
     distance floored at half a spacing), as the explicit integrator applies it;
     ``wall_gradient[:, i]`` is ``g_i = sum_planes A(d) n``.
     """
-    d_floor = 0.5 * spacing
+    h = constants.h
+    slip_length = constants.slip_length
+    d_floor = 0.5 * constants.spacing
     for i in prange(x.shape[0]):
         for c in range(6):
             drag[c, i] = 0.0
         for c in range(3):
             wall_gradient[c, i] = 0.0
         scale = 2.0 * viscosity[i] / density[i]
-        zg, gnx, gny, gnz = ground_height_normal(x[i], y[i], ground, kind, tx0, ty0,
-                                                 tdx, tdy)
-        d = (z[i] - zg) * gnz
-        fa = wall_functions(d, h, wall_table)[0]
-        if fa != 0.0:
-            dd = max(d, d_floor)
-            _add_drag(drag, i, gnx, gny, gnz, -scale * fa / dd,
-                      -scale * fa / (dd + slip_length))
-            wall_gradient[0, i] += fa * gnx
-            wall_gradient[1, i] += fa * gny
-            wall_gradient[2, i] += fa * gnz
-        dw, de, ds, dn = wall_distances(x[i], y[i], kind, tx0, ty0, tdx, tdy, 2.0 * h)
-        for f in range(4):
-            dk, wnx, wny = wall_face(f, dw, de, ds, dn)
-            fa = wall_functions(dk, h, wall_table)[0]
+        planes = boundary_planes(x[i], y[i], z[i], ground)
+        for p in range(N_PLANES):
+            d, pnx, pny, pnz = planes[p]
+            fa = wall_functions(d, h, ground.table)[0]
             if fa == 0.0:
                 continue
-            dd = max(dk, d_floor)
-            _add_drag(drag, i, wnx, wny, 0.0, -scale * fa / dd,
+            dd = max(d, d_floor)
+            _add_drag(drag, i, pnx, pny, pnz, -scale * fa / dd,
                       -scale * fa / (dd + slip_length))
-            wall_gradient[0, i] += fa * wnx
-            wall_gradient[1, i] += fa * wny
+            wall_gradient[0, i] += fa * pnx
+            wall_gradient[1, i] += fa * pny
+            wall_gradient[2, i] += fa * pnz
 
 
 @njit(parallel=True, cache=True)
@@ -287,10 +283,10 @@ def viscous_solve(rhs, dt, offsets, neighbours, weights, drag, tolerance, max_it
 
 
 @njit(parallel=True, cache=True)
-def pressure_accelerations(x, y, z, density, pressure, mass, offsets, neighbours,
-                           factors, wall_gradient, out):
+def pressure_accelerations(x, y, z, density, pressure, mass, pairs, wall_gradient, out):
     """``out[:, i] = a^p_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) F_ij x_ij
     - (2 p_i / rho_i) g_i`` (Stora et al. 1999 eq. 2, and the wall's share)."""
+    offsets, neighbours, factors = pairs.offsets, pairs.neighbours, pairs.factors
     for i in prange(x.shape[0]):
         rhoi = density[i]
         pi = pressure[i] / (rhoi * rhoi)
@@ -311,11 +307,11 @@ def pressure_accelerations(x, y, z, density, pressure, mass, offsets, neighbours
 
 
 @njit(parallel=True, cache=True)
-def divergence(x, y, z, density, v, mass, offsets, neighbours, factors, wall_gradient,
-               pair_rate, out):
+def divergence(x, y, z, density, v, mass, pairs, wall_gradient, pair_rate, out):
     """``out_i = (D v)_i = sum_j m (v_i - v_j) . F_ij x_ij + 2 rho_i v_i . g_i``,
     the density rate of the velocities ``v`` (3, n) with the mirror wall;
     ``pair_rate_i`` receives the pair sum alone."""
+    offsets, neighbours, factors = pairs.offsets, pairs.neighbours, pairs.factors
     for i in prange(x.shape[0]):
         rate = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -331,12 +327,12 @@ def divergence(x, y, z, density, v, mass, offsets, neighbours, factors, wall_gra
 
 
 @njit(parallel=True, cache=True)
-def pressure_diagonal(x, y, z, density, dt, mass, offsets, neighbours, factors,
-                      wall_gradient, out):
+def pressure_diagonal(x, y, z, density, dt, mass, pairs, wall_gradient, out):
     """``out_i = a_ii = d rho*_i / d p_i
     = dt^2 (sum_j m (d_ii - m F_ij x_ij / rho_i^2) . F_ij x_ij + 2 rho_i d_ii . g_i)``,
     ``d_ii = -(m / rho_i^2) sum_j F_ij x_ij - (2 / rho_i) g_i`` (Ihmsen et al.
     2014, with the wall's share); negative wherever a particle has company."""
+    offsets, neighbours, factors = pairs.offsets, pairs.neighbours, pairs.factors
     for i in prange(x.shape[0]):
         rhoi = density[i]
         c = mass / (rhoi * rhoi)

@@ -9,7 +9,7 @@ instead of explicitly, so that they never limit the step:
 - the viscous drag of the ground and walls, ``dv/dt = -K v`` with
   ``K = -(2 mu / rho) A(d) / (d + slip_length)`` on the tangential velocity
   and ``slip_length = 0`` on the normal one (the wall is impermeable
-  whatever its slip) (:mod:`.boundary`): ``v /= 1 + K dt``. The distance is
+  whatever its slip) (:mod:`.ground`): ``v /= 1 + K dt``. The distance is
   floored at half a particle spacing, where the first layer of particles
   rests on a plane.
 
@@ -29,9 +29,8 @@ import math
 
 from numba import njit, prange
 
-from ..grids.terrain import (EXIT, WALL, ground_height_normal, nearest_node,
-                             wall_distances, wall_face)
-from .boundary import wall_functions
+from ...grids.terrain import EXIT, WALL, ground_height_normal, nearest_node
+from .ground import N_PLANES, boundary_planes, wall_functions
 
 COURANT_NUMBER = 0.25
 FORCE_NUMBER = 0.25
@@ -39,9 +38,15 @@ VISCOUS_NUMBER = 0.125
 
 
 @njit(cache=True)
-def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
-                rest_density):
-    """``(|v|max, |a|max, (mu/rho)max, max(rho/rho0 - 1), all finite)``."""
+def step_limits(state, rates, viscosity, rest_density):
+    """``(|v|max, |a|max, (mu/rho)max, max(rho/rho0 - 1), all finite)`` of a
+    :data:`~.bundles.State` and its :data:`~.bundles.Rates`; "finite" covers
+    positions, velocities, accelerations, densities and temperatures."""
+    x, y, z = state.x, state.y, state.z
+    vx, vy, vz = state.vx, state.vy, state.vz
+    density = state.density
+    temperature = state.temperature
+    accel_x, accel_y, accel_z = rates.ax, rates.ay, rates.az
     v2 = 0.0
     a2 = 0.0
     nu = 0.0
@@ -50,7 +55,9 @@ def step_limits(vx, vy, vz, accel_x, accel_y, accel_z, viscosity, density,
     for i in range(vx.shape[0]):
         vi = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]
         ai = accel_x[i] * accel_x[i] + accel_y[i] * accel_y[i] + accel_z[i] * accel_z[i]
-        if not (math.isfinite(vi) and math.isfinite(ai) and math.isfinite(density[i])):
+        if not (math.isfinite(vi) and math.isfinite(ai) and math.isfinite(density[i])
+                and math.isfinite(temperature[i])
+                and math.isfinite(x[i] + y[i] + z[i])):
             finite = False
             continue
         v2 = max(v2, vi)
@@ -68,7 +75,7 @@ def stable_step(h, sound_speed, v_max, a_max, nu_max, kappa=0.0):
 
     Examples
     --------
-    >>> from landlab_lava.sph.integrate import stable_step
+    >>> from landlab_lava.methods.sph.integrate import stable_step
     >>> stable_step(1.0, 10.0, 0.0, 0.0, 0.0)
     (0.025, 'sound')
     >>> stable_step(1.0, 10.0, 0.0, 0.0, 100.0)
@@ -96,18 +103,28 @@ def _drag(vx, vy, vz, nx, ny, nz, normal_coefficient, tangential_coefficient, dt
 
 
 @njit(parallel=True, cache=True)
-def integrate(
-    dt, x, y, z, vx, vy, vz, density,
-    accel_x, accel_y, accel_z, density_rate, mean_vx, mean_vy, mean_vz,
-    relaxation_rate, viscosity, relaxation, h, spacing, slip_length,
-    ground, kind, tx0, ty0, tdx, tdy, wall_table, exited,
-):
-    """Advance the particles by ``dt`` in place (see module); set ``exited``.
+def integrate(dt, state, rates, relaxation_rate, viscosity, relaxation, constants, ground,
+              exited):
+    """Advance ``state`` (a :data:`~.bundles.State`) by ``dt`` in place with
+    its ``rates`` (see module); set ``exited``.
 
-    Returns the number of particles that tunnelled: their free flight ended
-    more than one spacing below the ground (they are put back on it, and the
-    caller stops the run).
+    ``relaxation`` switches on the seed's relaxation toward the kernel mean
+    velocity at ``relaxation_rate`` (1/s); ``viscosity`` (Pa s) sets the
+    ground's and walls' drag. Returns the number of particles that
+    tunnelled: their free flight ended more than one spacing below the
+    ground (they are put back on it, and the caller stops the run).
     """
+    x, y, z = state.x, state.y, state.z
+    vx, vy, vz = state.vx, state.vy, state.vz
+    density = state.density
+    accel_x, accel_y, accel_z = rates.ax, rates.ay, rates.az
+    density_rate = rates.density_rate
+    mean_vx, mean_vy, mean_vz = rates.mean_vx, rates.mean_vy, rates.mean_vz
+    h = constants.h
+    spacing = constants.spacing
+    slip_length = constants.slip_length
+    kind = ground.kind
+    tx0, ty0, tdx, tdy = ground.x0, ground.y0, ground.dx, ground.dy
     n = x.shape[0]
     tunnelled = 0
     ny_nodes, nx_nodes = kind.shape
@@ -127,25 +144,16 @@ def integrate(
         drag_scale = 2.0 * viscosity[i] / density[i]
         rhoi = density[i]
         drho = density_rate[i]
-        zg, gnx, gny, gnz = ground_height_normal(xi, yi, ground, kind, tx0,
-                                                 ty0, tdx, tdy)
-        d = (zi - zg) * gnz
-        fa = wall_functions(d, h, wall_table)[0]
-        if fa != 0.0:
-            dd = max(d, d_floor)
-            ux, uy, uz = _drag(ux, uy, uz, gnx, gny, gnz, -drag_scale * fa / dd,
-                               -drag_scale * fa / (dd + slip_length), dt)
-            drho += rhoi * (ux * gnx + uy * gny + uz * gnz) * fa
-        dw, de, ds, dn = wall_distances(xi, yi, kind, tx0, ty0, tdx, tdy, 2.0 * h)
-        for k in range(4):
-            dk, wnx, wny = wall_face(k, dw, de, ds, dn)
-            fa = wall_functions(dk, h, wall_table)[0]
+        planes = boundary_planes(xi, yi, zi, ground)
+        for k in range(N_PLANES):
+            d, pnx, pny, pnz = planes[k]
+            fa = wall_functions(d, h, ground.table)[0]
             if fa == 0.0:
                 continue
-            dd = max(dk, d_floor)
-            ux, uy, uz = _drag(ux, uy, uz, wnx, wny, 0.0, -drag_scale * fa / dd,
+            dd = max(d, d_floor)
+            ux, uy, uz = _drag(ux, uy, uz, pnx, pny, pnz, -drag_scale * fa / dd,
                                -drag_scale * fa / (dd + slip_length), dt)
-            drho += rhoi * (ux * wnx + uy * wny) * fa
+            drho += rhoi * (ux * pnx + uy * pny + uz * pnz) * fa
 
         xn = xi + dt * ux
         yn = yi + dt * uy
@@ -171,7 +179,7 @@ def integrate(
                 uy = 0.0
 
         # ground: never below it
-        zg, gnx, gny, gnz = ground_height_normal(xn, yn, ground, kind, tx0,
+        zg, gnx, gny, gnz = ground_height_normal(xn, yn, ground.height, kind, tx0,
                                                  ty0, tdx, tdy)
         if zn < zg:
             if zn < zg - spacing:

@@ -39,9 +39,12 @@ Ferrand, M., Laurence, D. R., Rogers, B. D., Violeau, D., & Kassiotis, C.
 laminar or turbulent flows in the meshless SPH method. Int. J. Numer. Meth.
 Fluids 71, 446-472.
 """
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
+from ...grids.terrain import ground_height_normal, wall_distances, wall_face
 from .kernels import kernel_value
 
 #: Samples of the wall functions over ``d / h`` in ``[0, 2]``.
@@ -58,7 +61,7 @@ def wall_tables(size=TABLE_SIZE):
 
     Examples
     --------
-    >>> from landlab_lava.sph.boundary import wall_tables
+    >>> from landlab_lava.methods.sph.ground import wall_tables
     >>> table = wall_tables()
     >>> [round(float(v), 4) for v in table[1:, 0]]  # half of -1, and of 1
     [-0.5, -0.5, 0.5]
@@ -122,3 +125,41 @@ def wall_functions(d, h, table):
     b = (1.0 - f) * table[1, k] + f * table[1, k + 1]
     t = (1.0 - f) * table[2, k] + f * table[2, k + 1]
     return a / h, b, t
+
+
+#: The ground and walls as the numba kernels take them (:func:`ground_bundle`):
+#: the terrain's arrays (:class:`~landlab_lava.grids.terrain.Terrain`), the
+#: wall tables and ``reach``, the distance (``2 h``) within which a wall acts.
+Ground = namedtuple("Ground", ["height", "kind", "x0", "y0", "dx", "dy", "table", "reach"])
+
+
+def ground_bundle(terrain, h):
+    """The :data:`Ground` of a terrain for smoothing length ``h``."""
+    return Ground(terrain.ground, terrain.kind, terrain.x0, terrain.y0, terrain.dx,
+                  terrain.dy, WALL_TABLE, 2.0 * h)
+
+
+#: Planes around a particle that :func:`boundary_planes` gives: the ground,
+#: then the four vertical wall faces west, east, south, north.
+N_PLANES = 5
+
+
+@njit(cache=True, inline="always")
+def boundary_planes(px, py, pz, ground):
+    """The ground and walls around a point: ``N_PLANES`` planes, each
+    ``(d, nx, ny, nz)``, its distance from the point and its unit normal
+    into the lava. Plane 0 is the tangent plane of the bilinear ground
+    below the point (``d = (z - z_g) n_z``); planes 1 to 4 the nearest faces
+    of closed nodes in the four axis directions (``d = inf`` where none is
+    within ``ground.reach``). The one place that knows what bounds the lava:
+    every kernel loops ``for k in range(N_PLANES)`` over these."""
+    zg, gnx, gny, gnz = ground_height_normal(px, py, ground.height, ground.kind, ground.x0,
+                                             ground.y0, ground.dx, ground.dy)
+    dw, de, ds, dn = wall_distances(px, py, ground.kind, ground.x0, ground.y0, ground.dx,
+                                    ground.dy, ground.reach)
+    d1, n1x, n1y = wall_face(0, dw, de, ds, dn)
+    d2, n2x, n2y = wall_face(1, dw, de, ds, dn)
+    d3, n3x, n3y = wall_face(2, dw, de, ds, dn)
+    d4, n4x, n4y = wall_face(3, dw, de, ds, dn)
+    return ((pz - zg) * gnz, gnx, gny, gnz), (d1, n1x, n1y, 0.0), (d2, n2x, n2y, 0.0), \
+        (d3, n3x, n3y, 0.0), (d4, n4x, n4y, 0.0)

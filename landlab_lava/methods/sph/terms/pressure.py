@@ -16,7 +16,7 @@ def state_equation(density, rest_density, stiffness, out=None):
     Examples
     --------
     >>> import numpy as np
-    >>> from landlab_lava.sph.pressure import state_equation
+    >>> from landlab_lava.methods.sph.terms.pressure import state_equation
     >>> state_equation(np.array([2490.0, 2510.0]), 2500.0, 100.0).tolist()
     [0.0, 1000.0]
     """

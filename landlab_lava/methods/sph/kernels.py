@@ -66,7 +66,7 @@ def kernel_value(r, h, out=None):
     Examples
     --------
     >>> import numpy as np
-    >>> from landlab_lava.sph.kernels import kernel_value
+    >>> from landlab_lava.methods.sph.kernels import kernel_value
     >>> float(kernel_value(np.array([2.0]), 1.0)[0])
     0.0
     """

@@ -1,0 +1,332 @@
+"""``method="implicit"``: implicit viscosity and incompressible pressure.
+
+The algorithm, as the terms it composes (each step, after the shared
+emission, column grid, viscosity and heat of
+:class:`~.sph.pipeline.SPHMethod`):
+
+1. one interaction pass (:func:`~.sph.passes.interaction_rates`) with only
+   conduction and (for a yield strength or a crust) the strain rate as pair
+   terms: gravity and the wall's hydrostatic terms come with it;
+2. the viscous velocity ``v*`` from ``(I + dt (L + D)) v* = v + dt (a +
+   a^p(p_old))`` by conjugate gradients (:func:`~.sph.operators.viscous_solve`),
+   with the previous step's pressure in the right-hand side (incremental
+   pressure correction: the pressure of a slow viscous flow changes little
+   from step to step, so the split between viscosity and pressure costs
+   little accuracy however large ``dt`` is);
+3. the pressure ``p`` that makes ``v = v* + dt (a^p(p) - a^p(p_old))``
+   keep every particle at the rest density (IISPH, Ihmsen et al. 2014), by
+   conjugate gradients on the particles under pressure
+   (:func:`pressure_solve`);
+4. positions, collisions, exits and temperatures by the shared integrator,
+   the step ending at the density the pressure solve predicted.
+
+The step is ``IMPLICIT_COURANT h / |v|max`` (and the conduction limit, and
+no particle's temperature changing by more than ``MAX_TEMPERATURE_STEP``),
+growing at most ``STEP_GROWTH`` times per step from ``0.25 sqrt(h / g)``;
+after the solve the Courant number is checked on the new velocities and a
+step above ``MAX_COURANT`` is cut and solved again. Iterations and
+residuals of the last step are in :attr:`Implicit.solver_stats`; a solve
+that does not converge raises
+:class:`~landlab_lava.errors.LavaFlowInstabilityError` naming the solver,
+its residual and the time.
+
+References
+----------
+Ihmsen, M., Cornelis, J., Solenthaler, B., Horvath, C., & Teschner, M.
+(2014). Implicit incompressible SPH. IEEE Trans. Vis. Comput. Graph. 20(3),
+426-435.
+
+Weiler, M., Koschier, D., Brand, M., & Bender, J. (2018). A physically
+consistent implicit viscosity solver for SPH fluids. Comput. Graph. Forum
+37(2), 145-155.
+"""
+import math
+
+import numpy as np
+
+from ..errors import LavaFlowInstabilityError
+from .sph.bundles import PairTerms
+from .sph.integrate import step_limits
+from .sph.operators import (Pairs, density_error, divergence, lattice_kernel_sum,
+                            pair_factors, pressure_accelerations, pressure_diagonal,
+                            summation_density, viscous_solve, viscous_weights, wall_terms)
+from .sph.passes import interaction_rates
+from .sph.pipeline import SPHMethod
+
+#: Courant number of the implicit method: ``dt <= C h / |v|max``.
+IMPLICIT_COURANT = 0.4
+#: Largest density residual (relative) of one particle at which the pressure
+#: conjugate gradients stop, and rounds of the set of particles under pressure.
+PRESSURE_CG_TOLERANCE = 1e-4
+MAX_ACTIVE_SET_ROUNDS = 8
+#: Largest Courant number accepted on the new velocities before the step is
+#: cut and solved again (at most ``MAX_STEP_CUTS`` times).
+MAX_COURANT = 1.0
+MAX_STEP_CUTS = 4
+#: Largest compression of any one particle the pressure solve accepts.
+PRESSURE_MAX_ERROR = 5e-2
+#: Largest temperature change of any particle in one implicit step (K): heat
+#: is integrated explicitly, and the implicit step can be long.
+MAX_TEMPERATURE_STEP = 2.0
+#: Largest growth of the implicit step from one step to the next.
+STEP_GROWTH = 1.5
+#: Mean compression the pressure solve stops at (Ihmsen et al. 2014: 0.1 %).
+PRESSURE_TOLERANCE = 1e-3
+#: Relative residual the viscosity solve stops at.
+VISCOSITY_TOLERANCE = 1e-6
+#: Iterations after which a solve that has not converged stops the run.
+MAX_PRESSURE_ITERATIONS = 500
+MAX_VISCOSITY_ITERATIONS = 2000
+
+
+class Implicit(SPHMethod):
+    """Implicit viscosity and incompressible pressure; see the module and
+    :class:`~.sph.pipeline.SPHMethod` for the parameters."""
+
+    name = "implicit"
+    density_advice = "take a smaller step (the pressure solve left this compression)"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._lattice_sum = lattice_kernel_sum(self.spacing, self.h)
+        # the viscosity is solved, not a pair term; no sound speed, no noise to damp
+        self.pair_terms = PairTerms(
+            conduction=self.thermal is not None and self.thermal.conductivity > 0.0,
+            strain=self.strain)
+        self.solver_stats = {"pressure_iterations": 0, "pressure_residual": 0.0,
+                             "viscosity_iterations": 0, "viscosity_residual": 0.0,
+                             "total_pressure_iterations": 0,
+                             "total_viscosity_iterations": 0}
+
+    def hydrostatic_density(self, depth):
+        """Incompressible: lava is added at the rest density whatever its depth."""
+        return np.full(np.shape(depth), self.rest_density)
+
+    def correction_fraction(self, dt):
+        """The share of the density error left by earlier steps that this
+        step's pressure removes: all of it over the gravity time
+        ``sqrt(h / g)`` or longer, proportionally less over shorter steps,
+        so that a tiny step does not turn a 0.1 % error into a jet."""
+        return min(1.0, dt / math.sqrt(self.h / self.gravity))
+
+    def step_size(self, v_max, kappa, cooling_rate=0.0):
+        """``(dt, limit)``: the Courant, heat, growth and conduction limits."""
+        limits = {"courant": IMPLICIT_COURANT * self.h / v_max if v_max > 0 else math.inf}
+        if cooling_rate > 0.0:
+            limits["heat"] = MAX_TEMPERATURE_STEP / cooling_rate
+        previous = self.last_dt if math.isfinite(self.last_dt) else \
+            0.25 * math.sqrt(self.h / self.gravity) / STEP_GROWTH
+        limits["growth"] = STEP_GROWTH * previous
+        if kappa > 0.0:
+            limits["conduction"] = 0.125 * self.h * self.h / kappa
+        name = min(limits, key=limits.get)
+        return limits[name], name
+
+    def step(self, dt_max):
+        self.prepare()
+        p = self.particles
+        n = p.n
+        rates = self.rates(n)
+        zeros = self.scratch(n)[8]
+        zeros[:] = 0.0
+        viscosity = np.ascontiguousarray(self.viscosity())
+        state = self.state()
+        if n:
+            interaction_rates(state, zeros, zeros, self.constants(), self.pair_terms,
+                              self.column_grid.bundle(), self.ground(), rates)
+            self.exchange_heat(rates.temperature_rate)
+        v_max, _, _, compression, finite = step_limits(state, rates, viscosity,
+                                                       self.rest_density)
+        cooling_rate = (float(np.abs(rates.temperature_rate).max())
+                        if n and self.thermal is not None else 0.0)
+        dt, limit = self.step_size(v_max, self.diffusivity(), cooling_rate)
+        self.check_state(v_max, compression, finite, dt)
+        safe_step = dt
+        dt = self.fit_step(dt, dt_max)
+        if n:
+            accelerations = np.stack([rates.ax, rates.ay, rates.az])
+            pressure = p.pressure.copy()
+            for cuts in range(MAX_STEP_CUTS + 1):
+                velocity, start, wall_gradient = self.solve(dt, viscosity, accelerations,
+                                                            rates.density_rate)
+                speed = float(np.sqrt((velocity**2).sum(axis=0)).max())
+                # the Courant condition checked on the new velocities: a step
+                # that would carry lava too far is cut and solved again
+                if (self.fixed_step is not None or cuts == MAX_STEP_CUTS
+                        or speed * dt <= MAX_COURANT * self.h):
+                    break
+                p.pressure[:] = pressure
+                dt = IMPLICIT_COURANT * self.h / speed
+                limit = "courant (cut)"
+            rates.ax[:] = (velocity[0] - p.vx) / dt
+            rates.ay[:] = (velocity[1] - p.vy) / dt
+            rates.az[:] = (velocity[2] - p.vz) / dt
+            # the density the step ends with is the one the pressure solve
+            # predicted (start + dt D v, with the mirror wall's share twice,
+            # see .sph.operators); the integrator adds rho (v . g) once itself
+            rates.density_rate[:] += (2.0 * self.rest_density - start) * (
+                wall_gradient * velocity).sum(axis=0)
+            p.density[:] = start
+        self.finish(dt, rates, np.zeros(0), zeros, limit, safe_step, False)
+        return dt
+
+    def solve(self, dt, viscosity, accelerations, pair_rate):
+        """``(v, start, g)``: the new velocities ``(3, n)``, the density the
+        prediction starts from and the wall's kernel gradient ``(3, n)``;
+        ``pair_rate`` receives the pair continuity rate at ``v``. Pressures
+        are kept on the particles."""
+        p = self.particles
+        n = p.n
+        x, y, z = p.x, p.y, p.z
+        ground = self.ground()
+        offsets, neighbours = self.column_grid.neighbour_lists(x, y, z)
+        # the pressure holds the density of the particles as they stand
+        # (IISPH): with the continuity density, expansions at the surface and
+        # the front accumulated and the lava swelled (3 % on the Huppert case,
+        # its front 10 % ahead instead of 4 %)
+        factors = np.empty(neighbours.shape[0])
+        distance2 = np.empty(neighbours.shape[0])
+        pair_factors(x, y, z, self.h, offsets, neighbours, factors, distance2)
+        pairs = Pairs(offsets, neighbours, factors, distance2)
+        hidden = np.empty(n)
+        standing = summation_density(x, y, z, self.mass, self.h, pairs, self._lattice_sum,
+                                     ground, np.empty(n), hidden)
+        # within reach of the ground or a wall the sum leans on the wall's
+        # continuum share; there the continuity density is the better measure
+        standing = np.where(hidden > 0.0, p.density, standing)
+        # incompressible: every particle's volume in the operators is m / rho0
+        density = np.full(n, self.rest_density)
+        weights = viscous_weights(density, viscosity, self.mass, self.h, pairs,
+                                  np.empty(neighbours.shape[0]))
+        drag = np.empty((6, n))
+        wall_gradient = np.empty((3, n))
+        wall_terms(x, y, z, density, viscosity, self.constants(), ground, drag,
+                   wall_gradient)
+        pressure = p.pressure
+        old_push = pressure_accelerations(x, y, z, density, pressure, self.mass, pairs,
+                                          wall_gradient, np.empty((3, n)))
+        velocity = np.stack([p.vx, p.vy, p.vz])
+        rhs = velocity + dt * (accelerations + old_push)
+        iterations, residual = viscous_solve(
+            rhs, dt, offsets, neighbours, weights, drag, VISCOSITY_TOLERANCE,
+            MAX_VISCOSITY_ITERATIONS, velocity)
+        stats = self.solver_stats
+        stats["viscosity_iterations"] = iterations
+        stats["viscosity_residual"] = residual
+        stats["total_viscosity_iterations"] += iterations
+        if not residual <= VISCOSITY_TOLERANCE:
+            raise LavaFlowInstabilityError(
+                "viscosity solve did not converge", self.steps, self.time,
+                f"conjugate gradients left a relative residual {residual:.3g} > "
+                f"{VISCOSITY_TOLERANCE:g} after {iterations} iterations", 0.5 * dt)
+        base = velocity - dt * old_push
+        # the density the prediction starts from, with only the share of the
+        # old error this step corrects
+        start = self.rest_density + (standing - self.rest_density) * \
+            self.correction_fraction(dt)
+        operator = PressureOperator(x, y, z, density, dt, self.mass, pairs, wall_gradient)
+        pressure[:], iterations = pressure_solve(operator, base, start, self.rest_density,
+                                                 pressure)
+        velocity = base + dt * pressure_accelerations(
+            x, y, z, density, pressure, self.mass, pairs, wall_gradient, np.empty((3, n)))
+        predicted = start + dt * divergence(x, y, z, density, velocity, self.mass, pairs,
+                                            wall_gradient, pair_rate, np.empty(n))
+        mean_error, largest = density_error(predicted, self.rest_density)
+        stats["pressure_iterations"] = iterations
+        stats["pressure_residual"] = mean_error
+        stats["total_pressure_iterations"] += iterations
+        if not (mean_error <= PRESSURE_TOLERANCE and largest <= PRESSURE_MAX_ERROR):
+            raise LavaFlowInstabilityError(
+                "pressure solve did not converge", self.steps, self.time,
+                f"conjugate gradients left a mean compression {mean_error:.3g} "
+                f"(bound {PRESSURE_TOLERANCE:g}), largest {largest:.3g} (bound "
+                f"{PRESSURE_MAX_ERROR:g}) after {iterations} iterations", 0.5 * dt)
+        return velocity, start, wall_gradient
+
+    def stats(self):
+        return {**super().stats(), **self.solver_stats}
+
+    _STATE = SPHMethod._STATE + ("solver_stats",)
+
+
+class PressureOperator:
+    """The pressure system of one step, ``A q = dt^2 D D^T q`` for ``q = p /
+    rho^2``, its diagonal and the divergence ``D`` (see :mod:`.sph.operators`)."""
+
+    def __init__(self, x, y, z, density, dt, mass, pairs, wall_gradient):
+        self.args = (x, y, z, density)
+        self.dt = dt
+        self.mass = mass
+        self.pairs = pairs
+        self.wall_gradient = wall_gradient
+        self.scale = density * density
+        n = x.shape[0]
+        self._work = np.empty(n)
+        self._push = np.empty((3, n))
+        self._pair = np.empty(n)
+
+    def __call__(self, q):
+        # A q = dt^2 D D^T q = -dt^2 D a^p(q rho^2)
+        pressure_accelerations(*self.args, q * self.scale, self.mass, self.pairs,
+                               self.wall_gradient, self._push)
+        return -self.dt * self.dt * self.divergence(self._push, self._work)
+
+    def divergence(self, v, out):
+        """``D v`` (kg/m3/s)."""
+        return divergence(*self.args, v, self.mass, self.pairs, self.wall_gradient,
+                          self._pair, out)
+
+    def diagonal(self):
+        """The diagonal of ``A`` in ``q`` (lone particles: 1, never under pressure)."""
+        n = self.scale.shape[0]
+        diagonal = -self.scale * pressure_diagonal(*self.args, self.dt, self.mass,
+                                                   self.pairs, self.wall_gradient,
+                                                   np.empty(n))
+        diagonal[diagonal <= 0.0] = 1.0
+        return diagonal
+
+
+def pressure_solve(operator, base, start, rest_density, pressure):
+    """Pressures (Pa) that bring the compressed particles to the rest
+    density, and the conjugate-gradient iterations they took:
+    ``dt^2 D D^T q = rho*(base) - rho0`` for ``q = p / rho^2`` on the
+    particles under pressure; particles that would pull leave the set,
+    compressed ones join it, and the solve is repeated until the set settles.
+
+    ``operator`` is the step's :class:`PressureOperator`, ``base`` the
+    velocities before the new pressure, ``start`` the density the
+    prediction starts from, ``pressure`` the previous step's (first guess).
+    """
+    n = base.shape[1]
+    rho0 = rest_density
+    scale = operator.scale
+    excess = start + operator.dt * operator.divergence(base, np.empty(n)) - rho0
+    diagonal = operator.diagonal()
+    q = pressure / scale
+    active = ((excess > 0.0) | (q > 0.0)) & (diagonal > 0.0)
+    target = PRESSURE_CG_TOLERANCE * rho0
+    iterations = 0
+    for _ in range(MAX_ACTIVE_SET_ROUNDS):
+        q[~active] = 0.0
+        residual = np.where(active, excess - operator(q), 0.0)
+        z_vec = residual / diagonal
+        direction = z_vec.copy()
+        rz = float(residual @ z_vec)
+        while (np.abs(residual).max(initial=0.0) > target
+               and iterations < MAX_PRESSURE_ITERATIONS):
+            product = np.where(active, operator(direction), 0.0)
+            alpha = rz / float(direction @ product)
+            q += alpha * direction
+            residual -= alpha * product
+            z_vec = residual / diagonal
+            rz_new = float(residual @ z_vec)
+            direction = z_vec + (rz_new / rz) * direction
+            rz = rz_new
+            iterations += 1
+        left = excess - operator(np.where(active, q, 0.0))
+        pulling = active & (q < 0.0)
+        squeezed = ~active & (left > target) & (diagonal > 0.0)
+        if not pulling.any() and not squeezed.any():
+            break
+        active = (active & ~pulling) | squeezed
+    return np.maximum(np.where(active, q, 0.0), 0.0) * scale, iterations

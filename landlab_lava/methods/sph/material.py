@@ -1,0 +1,108 @@
+"""What a rheology law means to an SPH method: per-particle viscosity (Pa
+s), the seed's relaxation rate, and the crust's strength on top.
+
+One factory, :func:`material_for`, looks at the law once, when a method is
+built; the method then composes the terms its :class:`Material` asks for
+(the laminar operator or the seed's relaxation, the strain rate for a yield
+strength).
+"""
+import copy
+
+import numpy as np
+
+from ...params.rheology import Bingham, Stora1999
+from .kernels import kernel_second_moment
+from .terms.crust import Skin, crust_viscosity
+
+
+class Material:
+    """A viscous law driving the Morris laminar operator.
+
+    Parameters
+    ----------
+    rheology : Rheology
+    """
+
+    #: The seed's relaxation toward the neighbours' mean velocity replaces
+    #: the laminar operator.
+    relaxation = False
+    #: The viscosity depends on the strain rate (a yield strength).
+    yield_strength = False
+
+    def __init__(self, rheology):
+        self.rheology = rheology
+
+    def viscosity(self, temperature, strain_rate):
+        """``(mu, n_capped)``: viscosity (Pa s, an array or a number) and how
+        many particles are at the law's cap."""
+        rh = self.rheology
+        return rh.viscosity(temperature), int(np.count_nonzero(rh.is_capped(temperature)))
+
+    def relaxation_rate(self, temperature):
+        """The seed's relaxation rate (1/s); none for a viscous law."""
+        return np.zeros(0)
+
+
+class YieldMaterial(Material):
+    """A law with a yield strength (:class:`~landlab_lava.params.rheology.Bingham`):
+    its apparent viscosity at the strain rate of the previous step (yield
+    is a slow switch)."""
+
+    yield_strength = True
+
+    def viscosity(self, temperature, strain_rate):
+        rh = self.rheology
+        mu = rh.apparent_viscosity(temperature, strain_rate)
+        return mu, int(np.count_nonzero(mu >= rh.max_viscosity))
+
+
+class RelaxationMaterial(Material):
+    """The seed's relaxation law (:class:`~landlab_lava.params.rheology.Stora1999`),
+    on a copy of the user's law that knows this kernel's second moment and
+    the lava's density (the user's object is left as it was)."""
+
+    relaxation = True
+
+    def __init__(self, rheology, h, rest_density):
+        rheology = copy.copy(rheology)
+        if rheology.second_moment is None:
+            rheology.second_moment = kernel_second_moment(h)
+        rheology.density = rest_density
+        super().__init__(rheology)
+
+    def relaxation_rate(self, temperature):
+        return self.rheology.relaxation_rate(temperature)
+
+
+def material_for(rheology, h, rest_density):
+    """The :class:`Material` of a rheology law for smoothing length ``h``."""
+    if isinstance(rheology, Stora1999):
+        return RelaxationMaterial(rheology, h, rest_density)
+    if isinstance(rheology, Bingham):
+        return YieldMaterial(rheology)
+    return Material(rheology)
+
+
+class CrustStrength:
+    """The crust's strength (:class:`~landlab_lava.params.thermal.Crust`) as a
+    regularised yield strength of the surface particles, added to their
+    viscosity (:func:`~.terms.crust.crust_viscosity`)."""
+
+    def __init__(self, crust, thermal, rest_density, spacing, max_viscosity):
+        self.crust = crust
+        self.skin_constants = Skin(*crust.skin_constants(thermal, rest_density))
+        self.spacing = spacing
+        self.max_viscosity = max_viscosity
+
+    def add_to(self, mu, particles):
+        """``mu`` broadcast over the particles, with the crust added, and how
+        many reached the cap."""
+        p = particles
+        mu = np.array(np.broadcast_to(mu, (p.n,)), dtype=float)
+        capped = 0
+        if p.n:
+            capped = crust_viscosity(
+                p.temperature, p.surface_heat, p.is_surface, p.strain_rate, self.spacing,
+                self.skin_constants, self.crust.strength, self.crust.regularisation,
+                self.max_viscosity, mu)
+        return mu, capped
