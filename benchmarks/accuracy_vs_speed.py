@@ -90,7 +90,8 @@ def poiseuille(method, spacing, nu=1.0, length=0.2, layers=12):
     lava = LavaFlow(grid, particle_spacing=spacing, density=1000.0,
                     rheology=Newtonian(nu * 1000.0), thermal=False, method=method)
     lava.add_lava(box=(*box, layers * 0.025))
-    lava._terrain.ground[:] -= 100.0  # the lava now hangs free in the shaft
+    # the lava now hangs free in the shaft (read at the next run_one_step)
+    grid.at_node["topographic__elevation"] -= 100.0
     wall = _timed(lava, 5.0 * (length / 2) ** 2 / nu)
     p = lava.particles
     x, y, z, w = p.x.values - 0.15, p.y.values, p.z.values, -p.vz.values
@@ -126,7 +127,7 @@ def bingham(method, spacing, tau=2000.0, rho=2500.0):
 def cooling(method, spacing, rho=2500.0, c=10.0, eps=0.95, duration=5.0):
     from landlab_lava import LavaFlow, Thermal
     from landlab_lava.rheology import Newtonian
-    from landlab_lava.sph.thermal import STEFAN_BOLTZMANN
+    from landlab_lava.params.thermal import STEFAN_BOLTZMANN
 
     kelvin = 273.15
     thermal = Thermal(emissivity=eps, convection_coefficient=0.0, heat_capacity=c,

@@ -303,7 +303,7 @@ def main():
     for n in args.sizes:
         lava = speed.dam_break(n)
         print(run(speed.lattice_counts(lava), speed.box_size(lava), args.steps,
-                  sound_speed=lava._solver.sound_speed))
+                  sound_speed=lava.method.sound_speed))
 
 
 if __name__ == "__main__":

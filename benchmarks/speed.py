@@ -95,21 +95,21 @@ def dam_break(n_particles, spacing=0.05, ratio=None):
 
 def lattice_counts(lava):
     """Particles along x, y (across) and z (up) of the block as built."""
-    p = lava._solver.particles
-    s = lava._solver.spacing
+    p = lava.method.particles
+    s = lava.method.spacing
     return tuple(int(np.unique(np.floor(a / s)).size) for a in (p.x, p.y, p.z))
 
 
 def box_size(lava):
     """Inner length and width of the closed box (m)."""
-    t = lava._solver.terrain
+    t = lava.method.terrain
     ny, nx = t.kind.shape
     return (nx - 2) * t.dx, (ny - 2) * t.dy
 
 
 def neighbour_count(lava):
     """Mean neighbours per particle within the kernel support, self excluded."""
-    solver = lava._solver
+    solver = lava.method
     p = solver.particles
     from landlab_lava.grids.column_grid import ColumnGrid
 
@@ -123,7 +123,7 @@ def state_bytes(lava):
     """Bytes of solver state per live particle: the particle arrays as
     allocated (growth slack included), the per-step work arrays, and the
     column grid; and the transient arrays of one step on top."""
-    solver = lava._solver
+    solver = lava.method
     n = solver.particles.n
     held = sum(a.nbytes for a in solver.particles._data.values())
     held += solver._work.nbytes + solver._exited.nbytes
@@ -139,7 +139,7 @@ def state_bytes(lava):
 
 def time_run(n, steps, ratio, warmup=5):
     lava = dam_break(n, ratio=ratio)
-    solver = lava._solver
+    solver = lava.method
     for _ in range(warmup):
         solver.step(1.0)
     start = time.perf_counter()
@@ -186,7 +186,7 @@ def dem_runs(sizes, n_particles, steps, repeats, ratio, spacing=0.05):
                 lava = LavaFlow(grid, particle_spacing=spacing, rheology=Newtonian(100.0),
                                 thermal=False)
             lava.add_lava(box=((x0, x0 + side), (y0, y0 + side), height))
-            solver = lava._solver
+            solver = lava.method
             for _ in range(5):
                 solver.step(1.0)
             start = time.perf_counter()
@@ -281,10 +281,10 @@ def main():
                 rates.append(rate)
             if peers is not None and r < args.peer_repeats:
                 peer_runs.append(peers.run(lattice_counts(lava), box_size(lava), args.steps,
-                                           sound_speed=lava._solver.sound_speed))
+                                           sound_speed=lava.method.sound_speed))
         rate = statistics.median(rates)
         held, _ = state_bytes(lava)
-        count = lava._solver.particles.n
+        count = lava.method.particles.n
         costs[n] = 1.0 / rate
         line = (f"{count:10d} {neighbour_count(lava):10.1f} {held:10.0f} "
                 f"{rate:17.3e} {1.0 / rate:16.3e}")

@@ -63,7 +63,7 @@ def default_trial(method, viscosity, spacing, n_steps):
     from landlab_lava import LavaFlowInstabilityError
 
     lava = huppert(method, viscosity, None, spacing)
-    solver = lava._solver
+    solver = lava.method
     steps = []
     try:
         for _ in range(n_steps):

@@ -33,7 +33,7 @@ from landlab_lava.cli import (DEMO_DURATION, DEMO_EFFUSION_RATE, DEMO_ERUPTION,
                               DEMO_VENT_RADIUS)
 from landlab_lava.rheology import VFT
 from landlab_lava.scenes import synthetic_volcano
-from landlab_lava.thermal import Crust
+from landlab_lava import Crust
 
 SCENES = {
     "demo": dict(scene=DEMO_SCENE, spacing=DEMO_SPACING, rate=DEMO_EFFUSION_RATE,
@@ -63,14 +63,14 @@ def run(setup, thermal, duration, every, report=True):
     start = time.perf_counter()
     for _ in range(int(round(duration / every))):
         lava.run_one_step(every)
-        p = lava._solver.particles  # the liquid particles, with their skins
+        p = lava.method.particles  # the liquid particles, with their skins
         r = np.hypot(p.x - vx, p.y - vy)
         front = float(r.max()) if r.size else 0.0
         speed = float(np.sqrt(p.vx**2 + p.vy**2 + p.vz**2).max()) if r.size else 0.0
         t = p.temperature
         skin, thick = t, np.zeros(p.n)
         if crust is not None:
-            rho = lava._solver.rest_density
+            rho = lava.method.rest_density
             skin = crust.skin_temperature(lava.thermal, t, p.surface_heat, rho)
             thick = crust.crust_thickness(lava.thermal, t, p.surface_heat, rho)
         surface = p.is_surface

@@ -13,7 +13,10 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from landlab_lava.grids.column_grid import MAX_RUNS, ColumnGrid, candidate_runs
+import numba
+
+from landlab_lava.grids.column_grid import (MAX_RUNS, ColumnGrid, column_coordinates,
+                                           neighbour_run)
 
 MAX_N = 300
 
@@ -257,16 +260,23 @@ def test_empty_cloud():
     assert offsets.tolist() == [0]
     assert neighbours.shape == (0,)
     # a query against an empty grid finds nothing
-    run_start = np.empty(MAX_RUNS, dtype=np.int64)
-    run_stop = np.empty(MAX_RUNS, dtype=np.int64)
-    n_runs = candidate_runs(3.0, -2.0, 0.0, *grid.arrays(), run_start, run_stop)
-    assert n_runs == 0
+    assert _candidates(3.0, -2.0, 0.0, grid.bundle()) == 0
+
+
+@numba.njit
+def _candidates(px, py, pz, columns):
+    """How many particles the neighbour walk visits around a point."""
+    tx, ty = column_coordinates(px, py, columns)
+    total = 0
+    for k in range(MAX_RUNS):
+        start, stop = neighbour_run(k, tx, ty, pz, columns)
+        total += max(stop - start, 0)
+    return total
 
 
 def test_empty_grid_column_start_matches_n_columns():
     """An empty build reports one column, so ``column_start`` needs two
-    entries; with one, ``column_run(0, ...)`` (and so ``candidate_runs`` at a
-    point in that column) reads ``column_start[1]`` out of bounds."""
+    entries; with one, ``neighbour_run`` at a point in that column reads ``column_start[1]`` out of bounds."""
     grid = ColumnGrid(cell_size=1.5, anchor=(3.0, -2.0))
     empty = np.zeros(0)
     grid.build(empty, empty, empty)

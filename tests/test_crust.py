@@ -10,8 +10,8 @@ from landlab import RasterModelGrid
 from landlab_lava import LavaFlow, Thermal, Vent
 from landlab_lava.rheology import VFT, Newtonian
 from landlab_lava.scenes import synthetic_volcano
-from landlab_lava.sph.thermal import STEFAN_BOLTZMANN
-from landlab_lava.thermal import Crust
+from landlab_lava.params.thermal import STEFAN_BOLTZMANN
+from landlab_lava import Crust
 
 KELVIN = 273.15
 
@@ -102,7 +102,7 @@ def test_crust_radiates_less_and_books_its_heat():
                         thermal=thermal, method="implicit")
         lava.add_lava(box=((0.6, 1.8), (0.6, 1.8), 2 * s), temperature=1150.0)
         lava.run_one_step(5.0)
-        p = lava._solver.particles
+        p = lava.method.particles
         lost = float((1150.0 - p.temperature).sum()) * rho * s**3 * c
         drops[crust is None] = lost
         if crust is not None:
@@ -139,10 +139,10 @@ def test_crust_stops_a_small_volcano_flow():
     fronts, speeds = [], []
     for _ in range(12):
         lava.run_one_step(10.0)
-        p = lava._solver.particles
+        p = lava.method.particles
         fronts.append(float(np.hypot(p.x - vx, p.y - vy).max()))
         speeds.append(float(np.sqrt(p.vx**2 + p.vy**2 + p.vz**2).max()))
-    p = lava._solver.particles
+    p = lava.method.particles
     r = np.hypot(p.x - vx, p.y - vy)
     assert lava.stats["lost_volume"] == 0.0
     assert fronts[-1] > 4.0 + 10 * 0.5  # it left the crater for the flank

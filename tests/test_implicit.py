@@ -11,10 +11,11 @@ from landlab_lava.grids.column_grid import ColumnGrid
 from landlab_lava.grids.terrain import FLOW, WALL, Terrain
 from landlab_lava.rheology import Newtonian
 from landlab_lava.scenes import shaft
-from landlab_lava.sph import scheme
-from landlab_lava.sph.boundary import WALL_TABLE
-from landlab_lava.sph.implicit import (apply_viscous_operator, pair_factors,
-                                       viscous_solve, viscous_weights, wall_terms)
+from landlab_lava.methods import implicit as scheme
+from landlab_lava.methods.sph.bundles import Constants
+from landlab_lava.methods.sph.ground import ground_bundle
+from landlab_lava.methods.sph.operators import (Pairs, apply_viscous_operator, pair_factors,
+                                                viscous_solve, viscous_weights, wall_terms)
 
 GRAVITY = 9.81
 
@@ -44,12 +45,15 @@ def random_cloud():
     distance2 = np.empty(neighbours.size)
     factors = pair_factors(x, y, z, h, offsets, neighbours, np.empty(neighbours.size),
                            distance2)
-    weights = viscous_weights(density, viscosity, 2500.0 * spacing**3, h, offsets,
-                              neighbours, factors, distance2, np.empty(neighbours.size))
+    pairs = Pairs(offsets, neighbours, factors, distance2)
+    weights = viscous_weights(density, viscosity, 2500.0 * spacing**3, h, pairs,
+                              np.empty(neighbours.size))
     drag = np.empty((6, n))
     wall_gradient = np.empty((3, n))
-    wall_terms(x, y, z, density, viscosity, h, spacing, 0.0, *terrain.arrays(),
-               WALL_TABLE, drag, wall_gradient)
+    constants = Constants(2500.0 * spacing**3, h, spacing, 2500.0, 1.0, GRAVITY, 0.0, 0.0,
+                          0.0, 0.0, 1.0)
+    wall_terms(x, y, z, density, viscosity, constants, ground_bundle(terrain, h), drag,
+               wall_gradient)
     return dict(offsets=offsets, neighbours=neighbours, weights=weights, drag=drag,
                 n=n, x=x, y=y, z=z, h=h, factors=factors, viscosity=viscosity,
                 density=density)
@@ -175,7 +179,8 @@ def _shaft(spacing=0.025, nu=1.0, factor=50.0):
     length = 0.2
     layers = 12
     lava.add_lava(box=(*box, layers * spacing))
-    lava._terrain.ground[:] -= 100.0  # the lava now hangs free in the shaft
+    # the lava now hangs free in the shaft (read at the next run_one_step)
+    grid.at_node["topographic__elevation"] -= 100.0
     lava.run_one_step(5.0 * (length / 2) ** 2 / nu)
     p = lava.particles
     x, y, z, w = p.x.values - 0.15, p.y.values, p.z.values, -p.vz.values
@@ -216,14 +221,14 @@ def _pool(method="wcsph", viscosity=100.0, **kwargs):
 @pytest.mark.parametrize("method", ["wcsph", "implicit"])
 def test_non_finite_state_raises(method):
     grid, lava = _pool(method)
-    lava._solver.particles.vx[5] = np.nan
+    lava.method.particles.vx[5] = np.nan
     with pytest.raises(LavaFlowInstabilityError, match="non-finite state"):
         lava.run_one_step(0.01)
 
 
 def test_runaway_kinetic_energy_raises():
     grid, lava = _pool(sound_speed=1000.0)
-    lava._solver.particles.vx[5] = 50.0  # far above free fall from 0.3 m
+    lava.method.particles.vx[5] = 50.0  # far above free fall from 0.3 m
     with pytest.raises(LavaFlowInstabilityError, match="runaway kinetic energy") as info:
         lava.run_one_step(0.01)
     assert "four times" in str(info.value)
@@ -231,14 +236,14 @@ def test_runaway_kinetic_energy_raises():
 
 def test_density_error_raises():
     grid, lava = _pool("implicit")
-    lava._solver.particles.density[5] *= 1.5
+    lava.method.particles.density[5] *= 1.5
     with pytest.raises(LavaFlowInstabilityError, match="density error"):
         lava.run_one_step(0.01)
 
 
 def test_tunnelling_through_the_ground_raises():
     grid, lava = _pool(viscosity=1.0, sound_speed=100.0, fixed_step=0.05)
-    p = lava._solver.particles
+    p = lava.method.particles
     low = int(np.argmin(p.z))
     p.z[:] += 0.5  # the rest of the lava out of the way, higher up
     p.z[low] -= 0.5
@@ -284,7 +289,7 @@ def test_output_written_before_an_instability_stays_readable(tmp_path, method):
         writer.write(lava)
         lava.run_one_step(0.05)
         writer.write(lava)
-        lava._solver.particles.vz[3] = np.inf
+        lava.method.particles.vz[3] = np.inf
         with pytest.raises(LavaFlowInstabilityError, match="non-finite state"):
             lava.run_one_step(0.05)
     with open_output(path) as ds:
@@ -300,7 +305,7 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     top. Its first layer on the ground reads about 4 % high (the wall's share
     is a continuum, the lattice is not): where the wall is within reach the
     implicit scheme holds the continuity density instead."""
-    from landlab_lava.sph.implicit import lattice_kernel_sum, summation_density
+    from landlab_lava.methods.sph.operators import lattice_kernel_sum, summation_density
 
     s, rho0 = 0.1, 2500.0
     h = 1.2 * s
@@ -316,9 +321,9 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     distance2 = np.empty(neighbours.size)
     pair_factors(x, y, z, h, offsets, neighbours, np.empty(neighbours.size), distance2)
     hidden = np.empty(x.size)
-    rho = summation_density(x, y, z, rho0 * s**3, h, offsets, distance2,
-                            lattice_kernel_sum(s, h), *terrain.arrays(), WALL_TABLE,
-                            np.empty(x.size), hidden)
+    pairs = Pairs(offsets, neighbours, np.empty(neighbours.size), distance2)
+    rho = summation_density(x, y, z, rho0 * s**3, h, pairs, lattice_kernel_sum(s, h),
+                            ground_bundle(terrain, h), np.empty(x.size), hidden)
     inner = ((x > 0.2 + 2.5 * s) & (x < 0.9 - 2.5 * s) & (y > 0.2 + 2.5 * s)
              & (y < 0.9 - 2.5 * s))
     deep = inner & (z > 2.5 * s) & (z < 5.0 * s)

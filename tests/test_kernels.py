@@ -1,4 +1,4 @@
-"""Wendland C2 kernel (sph/kernels.py) and the wall functions (sph/boundary.py).
+"""Wendland C2 kernel (methods/sph/kernels.py) and the wall functions (methods/sph/ground.py).
 
 The wall functions are checked against a brute-force quadrature of the SPH
 sums they stand for: with the particle at the origin, the plane at ``z = -d``
@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from landlab_lava.sph import boundary
-from landlab_lava.sph.boundary import TABLE_SIZE, WALL_TABLE, wall_functions, wall_tables
-from landlab_lava.sph.kernels import (
+from landlab_lava.methods.sph import ground as boundary
+from landlab_lava.methods.sph.ground import TABLE_SIZE, WALL_TABLE, wall_functions, wall_tables
+from landlab_lava.methods.sph.kernels import (
     SMOOTHING_RATIO,
     kernel_gradient_factor,
     kernel_second_moment,

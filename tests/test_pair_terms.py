@@ -3,10 +3,12 @@ import numpy as np
 import pytest
 
 from landlab_lava.grids.column_grid import ColumnGrid
-from landlab_lava.sph.boundary import WALL_TABLE
-from landlab_lava.sph.forces import interaction_rates
-from landlab_lava.sph.kernels import kernel_gradient_factor, kernel_value
-from landlab_lava.sph.pressure import state_equation
+from landlab_lava.grids.terrain import Terrain
+from landlab_lava.methods.sph.bundles import Constants, PairTerms, Rates, State
+from landlab_lava.methods.sph.ground import ground_bundle
+from landlab_lava.methods.sph.kernels import kernel_gradient_factor, kernel_value
+from landlab_lava.methods.sph.passes import interaction_rates
+from landlab_lava.methods.sph.terms.pressure import state_equation
 
 H = 0.12
 MASS = 2500.0 * 0.1**3
@@ -32,14 +34,18 @@ def run_pass(x, y, z, v, rho, mu, t, delta=0.0, alpha=0.0, k=0.0, relaxation=Fal
     inv = np.empty(n, dtype=int)
     inv[order] = np.arange(n)
     pressure = state_equation(rho, RHO0, C * C)
-    ground = np.full((2, 2), -100.0)
-    kind = np.zeros((2, 2), dtype=np.int8)
-    out = [np.empty(n) for _ in range(9)]
+    # a ground far below, out of reach
+    terrain = Terrain(np.full((2, 2), -100.0), np.zeros((2, 2), dtype=np.int8),
+                      (10.0, 10.0), (-1.0, -1.0))
+    out = Rates(*(np.empty(n) for _ in range(9)))
     o = order
-    interaction_rates(x[o], y[o], z[o], v[0][o], v[1][o], v[2][o], rho[o], pressure[o],
-                      mu[o], t[o], MASS, H, C, RHO0, G, delta, alpha, relaxation, k,
-                      1200.0, 0.0, 0.1, False, *grid.arrays(), ground, kind, -1.0, -1.0,
-                      10.0, 10.0, WALL_TABLE, *out)
+    state = State(x[o], y[o], z[o], v[0][o], v[1][o], v[2][o], rho[o], t[o])
+    constants = Constants(MASS, H, 0.1, RHO0, C, G, 0.0, delta, alpha, k, 1200.0)
+    terms = PairTerms(pressure=True, artificial_viscosity=alpha > 0.0,
+                      density_diffusion=delta > 0.0, laminar_viscosity=not relaxation,
+                      relaxation=relaxation, conduction=k > 0.0)
+    interaction_rates(state, pressure[o], mu[o], constants, terms, grid.bundle(),
+                      ground_bundle(terrain, H), out)
     return [a[inv] for a in out]
 
 

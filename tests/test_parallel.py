@@ -11,11 +11,13 @@ import pytest
 from scipy.spatial import cKDTree
 
 from landlab_lava.grids.column_grid import ColumnGrid
-from landlab_lava.sph.boundary import WALL_TABLE
-from landlab_lava.sph.forces import interaction_rates
-from landlab_lava.sph.pressure import state_equation
+from landlab_lava.grids.terrain import Terrain
+from landlab_lava.methods.sph.bundles import Constants, PairTerms, Rates, State
+from landlab_lava.methods.sph.ground import ground_bundle
+from landlab_lava.methods.sph.passes import interaction_rates
+from landlab_lava.methods.sph.terms.pressure import state_equation
 
-#: Enough particles that a parallel loop really splits (scheme.SERIAL_BELOW
+#: Enough particles that a parallel loop really splits (pipeline.SERIAL_BELOW
 #: only applies in ``advance``; these tests call the kernels and ``step``).
 N_CLOUD = 4000
 
@@ -53,14 +55,17 @@ def interaction(x, y, z, v, rho, mu, t, h, spacing, strain=True, relaxation=Fals
     o = grid.build(x, y, z)
     n = x.size
     pressure = state_equation(rho[o], 2500.0, 100.0)
-    ground = np.zeros((3, 3))
-    kind = np.zeros((3, 3), dtype=np.int8)
-    out = [np.zeros(n) for _ in range(9)]  # mean velocities only with relaxation
-    interaction_rates(x[o], y[o], z[o], v[0][o], v[1][o], v[2][o], rho[o], pressure,
-                      mu[o], t[o], 2500.0 * spacing**3, h, 10.0, 2500.0, 9.81, 0.1,
-                      0.05, relaxation, 1.5, 1200.0, 0.0, spacing, strain,
-                      *grid.arrays(), ground, kind, -1.0, -1.0, 10.0, 10.0,
-                      WALL_TABLE, *out)
+    terrain = Terrain(np.zeros((3, 3)), np.zeros((3, 3), dtype=np.int8), (10.0, 10.0),
+                      (-1.0, -1.0))
+    out = Rates(*(np.zeros(n) for _ in range(9)))  # mean velocities only with relaxation
+    state = State(x[o], y[o], z[o], v[0][o], v[1][o], v[2][o], rho[o], t[o])
+    constants = Constants(2500.0 * spacing**3, h, spacing, 2500.0, 10.0, 9.81, 0.0, 0.1,
+                          0.05, 1.5, 1200.0)
+    terms = PairTerms(pressure=True, artificial_viscosity=True, density_diffusion=True,
+                      laminar_viscosity=not relaxation, relaxation=relaxation,
+                      conduction=True, strain=strain)
+    interaction_rates(state, pressure, mu[o], constants, terms, grid.bundle(),
+                      ground_bundle(terrain, h), out)
     return out
 
 
@@ -95,8 +100,8 @@ def dam_break_solver(n=3000):
     grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
     lava = LavaFlow(grid, particle_spacing=0.05, rheology=Newtonian(50.0), thermal=True)
     lava.add_lava(box=((0.05, 0.55), (0.05, 1.05), 0.3))
-    assert lava._solver.particles.n >= 1000
-    return lava._solver
+    assert lava.method.particles.n >= 1000
+    return lava.method
 
 
 def run_steps(steps=15):

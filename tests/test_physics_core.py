@@ -96,7 +96,7 @@ def test_particles_never_end_below_the_ground():
                        at="node")
     lava = LavaFlow(grid, particle_spacing=0.08, rheology=Newtonian(100.0), thermal=False)
     lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.25)
-    ground = lava._terrain
+    ground = lava.method.terrain
     for _ in range(4):
         lava.run_one_step(0.1)
         p = lava.particles
@@ -163,7 +163,7 @@ def test_speed_above_the_sound_speed_stops_the_run():
     lava.add_lava(x=0.9, y=0.9, radius=0.15, height=0.1)
     lava.run_one_step(0.01)
     before = grid.at_node["lava__thickness"].copy()
-    solver = lava._solver
+    solver = lava.method
     solver.particles.z[:] += 5.0  # lift the lava 5 m above the ground
     with pytest.raises(LavaFlowInstabilityError, match="speed above the sound speed") as info:
         lava.run_one_step(2.0)

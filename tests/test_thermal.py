@@ -9,8 +9,9 @@ from scipy.special import erf
 
 from landlab_lava import LavaFlow, Thermal
 from landlab_lava.rheology import Newtonian
-from landlab_lava.sph.kernels import SMOOTHING_RATIO
-from landlab_lava.sph.thermal import STEFAN_BOLTZMANN, conduction_rate
+from landlab_lava.methods.sph.kernels import SMOOTHING_RATIO
+from landlab_lava.methods.sph.terms.conduction import conduction_rate
+from landlab_lava.params.thermal import STEFAN_BOLTZMANN
 
 KELVIN = 273.15
 

@@ -23,7 +23,9 @@ def describe_range(unit="", low=None, high=None, strict=False):
     """The allowed range in words: ``" > 0 m"``, ``" in [0, 1] s"``, ``""``."""
     unit = f" {unit}" if unit else ""
     if low is not None and high is not None:
-        return f" in {'(' if strict else '['}{low:g}, {high:g}]{unit}"
+        if strict:
+            return f" > {low:g} and <= {high:g}{unit}"
+        return f" in [{low:g}, {high:g}]{unit}"
     if low is not None:
         return f" {'>' if strict else '>='} {low:g}{unit}"
     if high is not None:

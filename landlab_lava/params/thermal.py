@@ -53,7 +53,7 @@ class Thermal:
     >>> Thermal(emissivity=2.0)
     Traceback (most recent call last):
     ...
-    ValueError: emissivity must be a number in [0, 1], got 2.0
+    ValueError: emissivity must be a finite number in [0, 1], got 2.0
 
     References
     ----------

@@ -6,8 +6,8 @@ The colour field of the particles is the SPH sum
 
     \\phi(x) = \\sum_j V_j\\, W(|x - x_j|, h),
 
-with the solver's Wendland C2 kernel (:mod:`landlab_lava.sph.kernels`),
-``h = 1.2 * spacing`` (:data:`~landlab_lava.sph.kernels.SMOOTHING_RATIO`)
+with the solver's Wendland C2 kernel (:mod:`landlab_lava.methods.sph.kernels`),
+``h = 1.2 * spacing`` (:data:`~landlab_lava.methods.sph.kernels.SMOOTHING_RATIO`)
 and ``V_j = spacing**3``, the volume of a particle of the emission lattice
 (a snapshot holds no masses; the lava is weakly compressible, so the
 particle volumes differ from it by well under 1 %). Inside the lava
@@ -28,9 +28,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ..grids.column_grid import MAX_RUNS, ColumnGrid, column_coordinates, neighbour_run
 from ..methods.sph.kernels import SMOOTHING_RATIO, wendland_f, wendland_w
 
-__all__ = ["ISO_LEVEL", "CellList", "colour_field", "surface_samples"]
+__all__ = ["ISO_LEVEL", "PointColumns", "colour_field", "surface_samples"]
 
 #: The iso-level of the colour field that is the lava surface.
 ISO_LEVEL = 0.5
@@ -40,95 +41,82 @@ _REACH = 3.0
 _BISECTIONS = 30
 
 
-class CellList:
-    """Points binned in cubic (or square) cells, for a fixed-radius search.
+class PointColumns:
+    """Points sorted into the solver's column grid (seed section 3.1) for a
+    fixed-radius search: the one neighbour walk of the package
+    (:func:`~landlab_lava.grids.column_grid.neighbour_run`). Points given in
+    plan (shape ``(n, 2)``) lie at ``z = 0``.
 
     Parameters
     ----------
-    points : array_like of float, shape (n, d)
-        The points (``d`` is 2 or 3).
-    cell : float
-        Cell edge, at least the search radius.
+    points : array_like of float, shape (n, 2) or (n, 3)
+    radius : float
+        The search radius.
 
     Attributes
     ----------
-    origin : ndarray, shape (d,)
-        Lower corner of cell (0, ..., 0).
-    shape : ndarray of int64, shape (d,)
-        Cells along each axis.
-    start : ndarray of int64, shape (n_cells + 1,)
-        The points of cell ``c`` are ``order[start[c]:start[c + 1]]``.
+    points : ndarray of float, shape (n, 3)
+        The points in the grid's order.
     order : ndarray of int64, shape (n,)
-        Point indices sorted by cell.
+        ``points[k]`` is the input point ``order[k]``.
+    columns : Columns
+        The grid, as the kernels take it.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from landlab_lava.visual.field import CellList
-    >>> cells = CellList(np.array([[0.0, 0.0], [0.5, 0.2], [3.0, 3.0]]), 1.0)
-    >>> cells.shape.tolist(), cells.order.tolist()
-    ([4, 4], [0, 1, 2])
+    >>> from landlab_lava.visual.field import PointColumns
+    >>> cells = PointColumns(np.array([[0.0, 0.0], [0.5, 0.2], [3.0, 3.0]]), 1.0)
+    >>> cells.order.tolist(), cells.points.shape
+    ([0, 1, 2], (3, 3))
     """
 
-    def __init__(self, points, cell):
+    def __init__(self, points, radius):
         points = np.ascontiguousarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] not in (2, 3):
             raise ValueError(f"points: expected shape (n, 2) or (n, 3), got {points.shape}")
-        if not (np.isfinite(cell) and cell > 0):
-            raise ValueError(f"cell: expected a number > 0, got {cell!r}")
-        self.cell = float(cell)
-        if points.shape[0]:
-            lower = points.min(axis=0)
-            upper = points.max(axis=0)
-        else:
-            lower = upper = np.zeros(points.shape[1])
-        self.origin = lower - 0.5 * self.cell
-        self.shape = (np.floor((upper - self.origin) / self.cell).astype(np.int64) + 1)
-        index = np.floor((points - self.origin) / self.cell).astype(np.int64)
-        key = np.ravel_multi_index(tuple(index.T), tuple(self.shape)) if points.shape[0] else (
-            np.zeros(0, dtype=np.int64))
-        self.order = np.argsort(key, kind="stable").astype(np.int64)
-        counts = np.bincount(key, minlength=int(np.prod(self.shape)))
-        self.start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        self.points = points
+        if not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"cell: expected a number > 0, got {radius!r}")
+        if points.shape[1] == 2:
+            points = np.column_stack([points, np.zeros(points.shape[0])])
+        lower = points.min(axis=0) if points.shape[0] else np.zeros(3)
+        grid = ColumnGrid(float(radius), anchor=(float(lower[0]), float(lower[1])))
+        self.order = grid.build(points[:, 0], points[:, 1], points[:, 2]).astype(np.int64)
+        self.points = np.ascontiguousarray(points[self.order])
+        self.columns = grid.bundle()
 
 
 @njit(cache=True)
-def _field_at(px, py, pz, points, origin, shape, start, order, h, volume):
-    """Colour field and its gradient at one point (3D cell list of edge 2h)."""
+def _field_at(px, py, pz, points, columns, h, volume):
+    """Colour field and its gradient at one point."""
     cell = 2.0 * h
-    cx = int(math.floor((px - origin[0]) / cell))
-    cy = int(math.floor((py - origin[1]) / cell))
-    cz = int(math.floor((pz - origin[2]) / cell))
     value = 0.0
     gx = 0.0
     gy = 0.0
     gz = 0.0
-    for ix in range(max(cx - 1, 0), min(cx + 2, shape[0])):
-        for iy in range(max(cy - 1, 0), min(cy + 2, shape[1])):
-            for iz in range(max(cz - 1, 0), min(cz + 2, shape[2])):
-                c = (ix * shape[1] + iy) * shape[2] + iz
-                for k in range(start[c], start[c + 1]):
-                    j = order[k]
-                    dx = px - points[j, 0]
-                    dy = py - points[j, 1]
-                    dz = pz - points[j, 2]
-                    r = math.sqrt(dx * dx + dy * dy + dz * dz)
-                    if r >= cell:
-                        continue
-                    value += volume * wendland_w(r, h)
-                    f = volume * wendland_f(r, h)
-                    gx += f * dx
-                    gy += f * dy
-                    gz += f * dz
+    tx, ty = column_coordinates(px, py, columns)
+    for run in range(MAX_RUNS):
+        start, stop = neighbour_run(run, tx, ty, pz, columns)
+        for j in range(start, stop):
+            dx = px - points[j, 0]
+            dy = py - points[j, 1]
+            dz = pz - points[j, 2]
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if r >= cell:
+                continue
+            value += volume * wendland_w(r, h)
+            f = volume * wendland_f(r, h)
+            gx += f * dx
+            gy += f * dy
+            gz += f * dz
     return value, gx, gy, gz
 
 
 @njit(cache=True)
-def _field_kernel(where, points, origin, shape, start, order, h, volume, out):
+def _field_kernel(where, points, columns, h, volume, out):
     for i in range(where.shape[0]):
         value, gx, gy, gz = _field_at(where[i, 0], where[i, 1], where[i, 2], points,
-                                      origin, shape, start, order, h, volume)
+                                      columns, h, volume)
         out[i, 0] = value
         out[i, 1] = gx
         out[i, 2] = gy
@@ -136,13 +124,12 @@ def _field_kernel(where, points, origin, shape, start, order, h, volume, out):
 
 
 @njit(cache=True)
-def _samples_kernel(starts, points, origin, shape, start, order, h, volume, iso, out, found):
+def _samples_kernel(starts, points, columns, h, volume, iso, out, found):
     for i in range(starts.shape[0]):
         x0 = starts[i, 0]
         y0 = starts[i, 1]
         z0 = starts[i, 2]
-        value, gx, gy, gz = _field_at(x0, y0, z0, points, origin, shape, start, order,
-                                      h, volume)
+        value, gx, gy, gz = _field_at(x0, y0, z0, points, columns, h, volume)
         norm = math.sqrt(gx * gx + gy * gy + gz * gz)
         if norm > 1e-12 / h:
             # Outward is down the gradient; go inward when already outside.
@@ -160,8 +147,8 @@ def _samples_kernel(starts, points, origin, shape, start, order, h, volume, iso,
         t = 0.0
         while t < _REACH * h:
             t += _STEP * h
-            v = _field_at(x0 + t * dx, y0 + t * dy, z0 + t * dz, points, origin, shape,
-                          start, order, h, volume)[0]
+            v = _field_at(x0 + t * dx, y0 + t * dy, z0 + t * dz, points, columns, h,
+                          volume)[0]
             if (v > iso) != inside:
                 t_out = t
                 break
@@ -176,8 +163,8 @@ def _samples_kernel(starts, points, origin, shape, start, order, h, volume, iso,
         hi = t_out
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            v = _field_at(x0 + mid * dx, y0 + mid * dy, z0 + mid * dz, points, origin,
-                          shape, start, order, h, volume)[0]
+            v = _field_at(x0 + mid * dx, y0 + mid * dy, z0 + mid * dz, points, columns,
+                          h, volume)[0]
             if (v > iso) == inside:
                 lo = mid
             else:
@@ -196,7 +183,7 @@ def _cells(points, spacing):
     if not (np.isfinite(spacing) and spacing > 0):
         raise ValueError(f"spacing: expected a number > 0, got {spacing!r}")
     h = SMOOTHING_RATIO * float(spacing)
-    return CellList(points, 2.0 * h), h, float(spacing) ** 3
+    return PointColumns(points, 2.0 * h), h, float(spacing) ** 3
 
 
 def colour_field(where, points, spacing):
@@ -229,8 +216,7 @@ def colour_field(where, points, spacing):
     cells, h, volume = _cells(points, spacing)
     where = np.ascontiguousarray(where, dtype=np.float64).reshape(-1, 3)
     out = np.empty((where.shape[0], 4))
-    _field_kernel(where, cells.points, cells.origin, cells.shape, cells.start, cells.order,
-                  h, volume, out)
+    _field_kernel(where, cells.points, cells.columns, h, volume, out)
     return out
 
 
@@ -276,6 +262,6 @@ def surface_samples(points, starts, spacing, iso=ISO_LEVEL):
     starts = np.ascontiguousarray(starts, dtype=np.float64).reshape(-1, 3)
     out = np.empty_like(starts)
     found = np.zeros(starts.shape[0], dtype=np.bool_)
-    _samples_kernel(starts, cells.points, cells.origin, cells.shape, cells.start, cells.order,
-                    h, volume, float(iso), out, found)
+    _samples_kernel(starts, cells.points, cells.columns, h, volume, float(iso), out, found)
     return out, found
+

@@ -81,7 +81,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .field import CellList, surface_samples
+from ..grids.column_grid import MAX_RUNS, column_coordinates, neighbour_run
+from .field import PointColumns, surface_samples
 from .noise import _fractal_noise_at
 
 __all__ = [
@@ -482,8 +483,8 @@ def _empty_skin(spacing):
 
 @njit(cache=True)
 def _evaluate_kernel(where, region, centres, ident, height, roughness, sharpness,
-                     region_start, edge_gauge, generators, generator_z, g_origin, g_shape,
-                     g_start, g_order, base_radius, noise_cell, octaves, out):
+                     region_start, edge_gauge, generators, generator_z, g_columns,
+                     base_radius, noise_cell, octaves, out):
     inv_r = 1.0 / base_radius
     inv_noise = 1.0 / noise_cell
     m = _GAUGE_POWER
@@ -532,34 +533,31 @@ def _evaluate_kernel(where, region, centres, ident, height, roughness, sharpness
             dx = dprofile * rho_x * amplitude + profile * roughness[i] * nu * inv_noise
             dy = dprofile * rho_y * amplitude + profile * roughness[i] * nv * inv_noise
         # Shepard base surface with the 2D Wendland C2 weight.
-        gx = int(math.floor((x - g_origin[0]) * inv_r))
-        gy = int(math.floor((y - g_origin[1]) * inv_r))
+        tx, ty = column_coordinates(x, y, g_columns)
         w_sum = 0.0
         wz_sum = 0.0
         dw_x = 0.0
         dw_y = 0.0
         dwz_x = 0.0
         dwz_y = 0.0
-        for ix in range(max(gx - 1, 0), min(gx + 2, g_shape[0])):
-            for iy in range(max(gy - 1, 0), min(gy + 2, g_shape[1])):
-                c = ix * g_shape[1] + iy
-                for s in range(g_start[c], g_start[c + 1]):
-                    j = g_order[s]
-                    rx = x - generators[j, 0]
-                    ry = y - generators[j, 1]
-                    q = math.sqrt(rx * rx + ry * ry) * inv_r
-                    if q >= 1.0:
-                        continue
-                    t = 1.0 - q
-                    t3 = t * t * t
-                    w = t3 * t * (1.0 + 4.0 * q)
-                    dw = -20.0 * t3 * inv_r * inv_r  # times (x - x_j)
-                    w_sum += w
-                    wz_sum += w * generator_z[j]
-                    dw_x += dw * rx
-                    dw_y += dw * ry
-                    dwz_x += dw * rx * generator_z[j]
-                    dwz_y += dw * ry * generator_z[j]
+        for run in range(MAX_RUNS):
+            start, stop = neighbour_run(run, tx, ty, 0.0, g_columns)
+            for j in range(start, stop):
+                rx = x - generators[j, 0]
+                ry = y - generators[j, 1]
+                q = math.sqrt(rx * rx + ry * ry) * inv_r
+                if q >= 1.0:
+                    continue
+                t = 1.0 - q
+                t3 = t * t * t
+                w = t3 * t * (1.0 + 4.0 * q)
+                dw = -20.0 * t3 * inv_r * inv_r  # times (x - x_j)
+                w_sum += w
+                wz_sum += w * generator_z[j]
+                dw_x += dw * rx
+                dw_y += dw * ry
+                dwz_x += dw * rx * generator_z[j]
+                dwz_y += dw * ry * generator_z[j]
         if w_sum > 0.0:
             base = wz_sum / w_sum
             bx = (dwz_x - base * dw_x) / w_sum
@@ -603,11 +601,11 @@ def evaluate_skin(skin, where, region, octaves=NOISE_OCTAVES):
     if region.size and (region.min() < 0 or region.max() >= skin.n_regions):
         raise ValueError(f"region: expected indices in [0, {skin.n_regions})")
     radius = _BASE_RADIUS * skin.spacing
-    cells = CellList(skin.generators, radius)
+    cells = PointColumns(skin.generators, radius)
     out = np.empty((where.shape[0], 6))
     _evaluate_kernel(where, region, skin.centres, skin.ident, skin.height, skin.roughness,
                      skin.sharpness, skin.region_start, skin.edge_gauge, cells.points,
-                     skin.generator_z, cells.origin, cells.shape, cells.start, cells.order,
+                     np.ascontiguousarray(skin.generator_z[cells.order]), cells.columns,
                      radius, _NOISE_CELL * skin.spacing, int(octaves), out)
     return out
 
