@@ -22,8 +22,14 @@ lattice of particles in the same box, in the same benchmark run, and prints
 its rate and the ratio. ``--dem-sizes 200 2000`` times the same lava on flat
 DEMs of 200 x 200 and 2000 x 2000 nodes and prints the per-step ratio.
 
+``--against PATH`` times the same dam break with the landlab-lava source
+tree at ``PATH`` (e.g. a ``git worktree`` of an earlier release) in child
+processes that alternate with children running this tree, and prints each
+tree's median rate and the median of the paired ratios (this / that).
+
     python benchmarks/speed.py [--sizes 10000 30000 100000 300000] [--steps 50]
                                [--repeats 5] [--peers] [--dem-sizes 200 2000]
+                               [--against ../release]
 """
 import argparse
 import contextlib
@@ -59,14 +65,14 @@ print(time.perf_counter() - start)
 @contextlib.contextmanager
 def smoothing_ratio(ratio):
     """Build solvers with ``h = ratio * spacing`` inside the block."""
-    from landlab_lava.sph import scheme
+    from landlab_lava.methods.sph import pipeline
 
-    old = scheme.SMOOTHING_RATIO
-    scheme.SMOOTHING_RATIO = float(ratio)
+    old = pipeline.SMOOTHING_RATIO
+    pipeline.SMOOTHING_RATIO = float(ratio)
     try:
         yield
     finally:
-        scheme.SMOOTHING_RATIO = old
+        pipeline.SMOOTHING_RATIO = old
 
 
 def dam_break(n_particles, spacing=0.05, ratio=None):
@@ -198,6 +204,68 @@ def dem_runs(sizes, n_particles, steps, repeats, ratio, spacing=0.05):
     return {nodes: (statistics.median(times[nodes]),) + info[nodes] for nodes in sizes}
 
 
+#: One timed dam break in a child process, for either layout of the package:
+#: the 0.1 release (``landlab_lava.sph.scheme``, ``lava._solver``) or this one.
+TIMED_CHILD = """
+import sys, time
+n, steps, ratio = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+try:
+    from landlab_lava.methods.sph import pipeline as module
+except ImportError:
+    from landlab_lava.sph import scheme as module
+module.SMOOTHING_RATIO = ratio
+import numpy as np
+from landlab import RasterModelGrid
+from landlab_lava import LavaFlow
+from landlab_lava.rheology import Newtonian
+spacing = 0.05
+height = 16 * spacing
+width = np.sqrt(n / (height / spacing) * spacing**2 / 2.0)
+node = 2 * spacing
+nx = int(np.ceil(3 * width / node)) + 2
+ny = int(np.ceil(2 * width / node)) + 2
+grid = RasterModelGrid((ny, nx), xy_spacing=node)
+grid.add_zeros("topographic__elevation", at="node")
+grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+lava = LavaFlow(grid, particle_spacing=spacing, rheology=Newtonian(100.0), thermal=False)
+lava.add_lava(box=((0.5 * node, 0.5 * node + width), (0.5 * node, (ny - 1.5) * node), height))
+solver = getattr(lava, "_solver", None) or lava.method
+for _ in range(5):
+    solver.step(1.0)
+start = time.perf_counter()
+for _ in range(steps):
+    solver.step(1.0)
+print(solver.particles.n * steps / (time.perf_counter() - start))
+"""
+
+
+def child_rate(tree, n, steps, ratio):
+    """Particle-steps per second of one dam break run with the package at ``tree``."""
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(tree))
+    out = subprocess.run([sys.executable, "-c", TIMED_CHILD, str(n), str(steps), str(ratio)],
+                         env=env, check=True, capture_output=True, text=True,
+                         cwd=os.path.abspath(tree))
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def against(other, sizes, steps, repeats, ratio):
+    """This tree against the one at ``other``, runs alternating."""
+    this = os.path.dirname(HERE)
+    print(f"# against {other}: children alternate; ratio = median of paired ratios "
+          "(this / that)")
+    for n in sizes:
+        child_rate(this, n, 2, ratio), child_rate(other, n, 2, ratio)  # compile, cache
+        mine, theirs = [], []
+        for _ in range(repeats):
+            mine.append(child_rate(this, n, steps, ratio))
+            theirs.append(child_rate(other, n, steps, ratio))
+        paired = statistics.median(a / b for a, b in zip(mine, theirs))
+        print(f"{n:10d} this {statistics.median(mine):.3e}  that "
+              f"{statistics.median(theirs):.3e} particle-steps/s  ratio {paired:.3f}   "
+              f"runs: {' '.join(f'{a:.2e}/{b:.2e}' for a, b in zip(mine, theirs))}",
+              flush=True)
+
+
 def machine():
     model = platform.processor() or platform.machine()
     try:
@@ -230,6 +298,9 @@ def main():
                              "default: all cores")
     parser.add_argument("--no-compile", action="store_true",
                         help="skip the first-call compile timings")
+    parser.add_argument("--against", metavar="PATH", default=None,
+                        help="a landlab-lava source tree to time against this one "
+                             "(e.g. a git worktree of the previous release)")
     args = parser.parse_args()
     if args.threads is not None:
         import numba
@@ -245,6 +316,9 @@ def main():
     print(f"# threads {numba.get_num_threads()}; landlab-lava float64, "
           f"h = {args.smoothing_ratio} spacing; "
           f"median of {args.repeats} runs of {args.steps} steps after 5 warm-up steps")
+    if args.against is not None:
+        against(args.against, args.sizes, args.steps, args.repeats, args.smoothing_ratio)
+        return
     peers = None
     if args.peers:
         sys.path.insert(0, HERE)

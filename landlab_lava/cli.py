@@ -10,7 +10,7 @@ demo
     particle snapshots (``demo_series.nc``, ``demo_series_particles.nc``,
     one slice per progress tick) for ``render --skin``.
 run SCENE.toml
-    Run a scene file (:mod:`landlab_lava.scene_file`) with a progress bar,
+    Run a scene file (:mod:`landlab_lava.scenes.files`) with a progress bar,
     writing the netCDF time series (:mod:`landlab_lava.io.netcdf`) every
     output interval and PNG maps of the last slice at the end.
 render OUTPUT.nc
@@ -447,8 +447,8 @@ def run_scene(args, out=None):
         The exit status, 0.
     """
     from landlab_lava.io.netcdf import NetCDFWriter
-    from landlab_lava.io.render import render_maps
-    from landlab_lava.scene_file import build_scene
+    from landlab_lava.io.series_maps import render_maps
+    from landlab_lava.scenes.files import build_scene
 
     out = sys.stdout if out is None else out
     start = time.perf_counter()
@@ -522,7 +522,7 @@ def run_render(args, out=None):
     int
         The exit status, 0.
     """
-    from landlab_lava.io.render import render_animation, render_maps
+    from landlab_lava.io.series_maps import render_animation, render_maps
 
     out = sys.stdout if out is None else out
     path = Path(args.output)

@@ -6,9 +6,6 @@ created on ``RasterModelGrid((10, 10))`` with the declared dtype, ``doc``
 strings consistent with Landlab's components) plus the public contract of
 DESIGN section 2.
 """
-import re
-from pathlib import Path
-
 import numpy as np
 import pytest
 from landlab import Component, RasterModelGrid
@@ -18,11 +15,8 @@ from landlab_lava import LavaFlow
 REQUIRED_ATTRS = {"doc", "mapping", "dtype", "intent", "optional", "units"}
 VALID_LOCS = {"grid", "node", "link", "patch", "corner", "face", "cell"}
 
-DESIGN = Path(__file__).resolve().parents[1] / "shared" / "DESIGN.md"
-if not DESIGN.exists():
-    DESIGN = Path("/work/shared/DESIGN.md")
-
-#: DESIGN section 2, as a fallback when the design file is not at hand.
+#: The node fields of the public contract (the project's design, section 2),
+#: written out here so that the test reads nothing outside the repository.
 CONTRACT_FIELDS = {
     "topographic__elevation": "m",
     "lava__thickness": "m",
@@ -36,18 +30,6 @@ THICKNESSES = ("lava__thickness", "lava__max_thickness", "lava_deposit__thicknes
 NAN_FIELDS = ("lava_surface__temperature", "lava__mean_temperature", "lava__arrival_time")
 
 
-def design_fields():
-    """``{field: units}`` from the field table of DESIGN section 2."""
-    if not DESIGN.exists():
-        return dict(CONTRACT_FIELDS)
-    text = DESIGN.read_text()
-    start = text.index("## 2.")
-    stop = text.index("## 3.", start)
-    rows = re.findall(r"^\|\s*`([a-z_]+__[a-z_]+)`\s*\|\s*([^|]*?)\s*\|", text[start:stop],
-                      flags=re.MULTILINE)
-    return {name: units for name, units in rows}
-
-
 def make_grid(shape=(10, 10)):
     grid = RasterModelGrid(shape)
     grid.add_zeros("topographic__elevation", at="node")
@@ -55,9 +37,8 @@ def make_grid(shape=(10, 10)):
 
 
 # --------------------------------------------------------------------- _info
-def test_design_table_parsed():
-    fields = design_fields()
-    assert fields == CONTRACT_FIELDS
+def test_contract_fields_are_declared():
+    assert {name: LavaFlow._info[name]["units"] for name in LavaFlow._info} == CONTRACT_FIELDS
 
 
 @pytest.mark.parametrize("name", sorted(LavaFlow._info))
@@ -98,14 +79,14 @@ def test_docs_consistent_with_landlab_components():
 
 @pytest.mark.parametrize("name", sorted(CONTRACT_FIELDS))
 def test_every_design_field_is_declared(name):
-    fields = design_fields()
+    fields = CONTRACT_FIELDS
     assert name in fields
     assert name in LavaFlow._info
     assert LavaFlow._info[name]["units"] == fields[name]
 
 
 def test_no_undeclared_contract_fields():
-    assert set(LavaFlow._info) == set(design_fields())
+    assert set(LavaFlow._info) == set(CONTRACT_FIELDS)
 
 
 def test_class_attributes():

@@ -147,7 +147,7 @@ from landlab_lava.io.dem import (  # noqa: E402
     read_netcdf_dem,
     read_sample_dem,
 )
-from landlab_lava.scene_file import SceneError, build_scene, load_scene  # noqa: E402
+from landlab_lava.scenes.files import SceneError, build_scene, load_scene  # noqa: E402
 from landlab_lava.scenes import jacksboro_fault  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -359,7 +359,7 @@ def test_scene_errors_name_the_key(tmp_path, text, words):
 def test_scene_module_docstrings():
     import doctest
 
-    from landlab_lava import scene_file
+    from landlab_lava.scenes import files as scene_file
     from landlab_lava.io import dem
 
     for module in (scene_file, dem):

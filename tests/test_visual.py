@@ -11,7 +11,7 @@ from landlab_lava import cli
 from landlab_lava.visual import noise
 from landlab_lava.visual.field import ISO_LEVEL, colour_field, surface_samples
 from landlab_lava.visual.raster import rasterise, rasterise_reference
-from landlab_lava.visual.render import (TAG_LAVA, TAG_TERRAIN, Terrain, default_camera,
+from landlab_lava.visual.render import (TAG_LAVA, TAG_TERRAIN, TerrainMesh, default_camera,
                                         project, render_frame)
 from landlab_lava.visual.skin import build_skin, evaluate_skin, skin_mesh
 from tiny_scene import tiny_cone_scene  # tests/tiny_scene.py
@@ -284,7 +284,7 @@ def _demo_like_scene():
     y = np.arange(0.0, 31.0)
     xx, yy = np.meshgrid(x, y)
     z = 0.05 * xx + 0.02 * (yy - 15.0) ** 2 / 3.0
-    terrain = Terrain(x, y, z)
+    terrain = TerrainMesh(x, y, z)
     pts, surface, temperature, ident = _blob(radius=6.0, tilt=(0.0, 0.0))
     pts[:, 0] += 20.0
     pts[:, 1] += 15.0

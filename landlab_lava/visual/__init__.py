@@ -25,7 +25,7 @@ Importing :mod:`landlab_lava` does not import this package.
 from .field import ISO_LEVEL, colour_field, surface_samples
 from .noise import fractal_noise, plane_noise
 from .raster import Camera, project, rasterise
-from .render import (Frame, Terrain, default_camera, estimate_spacing, render_frame,
+from .render import (Frame, TerrainMesh, default_camera, estimate_spacing, render_frame,
                      render_skin_film)
 from .skin import Skin, build_skin, evaluate_skin, lava_colour, skin_mesh
 
@@ -34,7 +34,7 @@ __all__ = [
     "Camera",
     "Frame",
     "Skin",
-    "Terrain",
+    "TerrainMesh",
     "build_skin",
     "colour_field",
     "default_camera",

@@ -46,7 +46,7 @@ __all__ = [
     "TAG_LAVA",
     "TARGET_PIXELS",
     "Frame",
-    "Terrain",
+    "TerrainMesh",
     "default_camera",
     "estimate_spacing",
     "render_frame",
@@ -80,7 +80,7 @@ def _sun_direction():
                      math.cos(altitude) * math.cos(azimuth), math.sin(altitude)])
 
 
-class Terrain:
+class TerrainMesh:
     """A DEM on a regular grid of nodes.
 
     Parameters
@@ -94,8 +94,8 @@ class Terrain:
     Examples
     --------
     >>> import numpy as np
-    >>> from landlab_lava.visual.render import Terrain
-    >>> t = Terrain([0.0, 1.0], [0.0, 1.0], [[0.0, 1.0], [2.0, 3.0]])
+    >>> from landlab_lava.visual.render import TerrainMesh
+    >>> t = TerrainMesh([0.0, 1.0], [0.0, 1.0], [[0.0, 1.0], [2.0, 3.0]])
     >>> float(t.height(np.array([0.5]), np.array([0.5]))[0])
     1.5
     """
@@ -154,7 +154,7 @@ def default_camera(terrain, lava_xy=None, width=1280, height=720, spacing=1.0):
 
     Parameters
     ----------
-    terrain : Terrain
+    terrain : TerrainMesh
     lava_xy : array_like of float, shape (n, 2), optional
         Plan positions of the lava (the particles of the last slice): their
         bounding box is framed (the whole DEM if none).
@@ -170,8 +170,8 @@ def default_camera(terrain, lava_xy=None, width=1280, height=720, spacing=1.0):
     Examples
     --------
     >>> import numpy as np
-    >>> from landlab_lava.visual.render import Terrain, default_camera
-    >>> t = Terrain(np.arange(11.0), np.arange(11.0), np.zeros((11, 11)))
+    >>> from landlab_lava.visual.render import TerrainMesh, default_camera
+    >>> t = TerrainMesh(np.arange(11.0), np.arange(11.0), np.zeros((11, 11)))
     >>> cam = default_camera(t, [[2.0, 2.0], [8.0, 8.0]], 64, 36)
     >>> cam.target.tolist(), bool(cam.eye[1] < 5 and cam.eye[2] > 0)
     ([5.0, 5.0, 0.0], True)
@@ -309,7 +309,7 @@ def render_frame(particles, terrain, camera, spacing, subdivisions=None):
         :func:`~landlab_lava.io.netcdf.open_particles` with a slice): ``x``,
         ``y``, ``z``, ``temperature``, ``is_surface``, coordinate
         ``particle`` (the identities).
-    terrain : Terrain
+    terrain : TerrainMesh
     camera : Camera
     spacing : float
         Particle spacing (m).
@@ -366,7 +366,7 @@ def _series_slice(ds, k):
         z = np.where(closed, np.nan, z)
     thickness = (np.asarray(ds["lava__thickness"].isel(time=k).values, dtype=float)
                  if "lava__thickness" in ds else np.zeros_like(z))
-    return Terrain(x, y, z), thickness
+    return TerrainMesh(x, y, z), thickness
 
 
 def render_skin_film(path, width=1280, height=720, fps=5.0, max_frames=100, spacing=None,

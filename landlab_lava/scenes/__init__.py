@@ -25,7 +25,7 @@ import numbers
 import numpy as np
 from landlab import RasterModelGrid
 
-from .params.checks import check_number
+from ..params.checks import check_number
 
 __all__ = ["synthetic_volcano", "flat_plane", "jacksboro_fault", "shaft"]
 
@@ -296,7 +296,7 @@ def jacksboro_fault(window=None):
     >>> bool(500.0 < z.min() < z.max() < 1100.0)
     True
     """
-    from .io.dem import crop_grid, read_sample_dem
+    from ..io.dem import crop_grid, read_sample_dem
 
     grid = read_sample_dem()
     if window is not None:

@@ -293,7 +293,7 @@ def _read_toml(path):
 
 
 def _load_dem(file, table, folder):
-    from .scenes import synthetic_volcano
+    from . import synthetic_volcano
 
     kind = table.string("kind", choices=DEM_KINDS)
     common = ["kind", "window", "boundaries"]
@@ -320,7 +320,7 @@ def _load_dem(file, table, folder):
         table.only(common + ["path", "nodata"])
         path = _dem_path(table, folder)
         nodata = table.number("nodata", None)
-        from .io.dem import read_esri_ascii
+        from ..io.dem import read_esri_ascii
 
         grid = table.call("path", read_esri_ascii, path, nodata=nodata)
         crater, source = None, str(path)
@@ -328,12 +328,12 @@ def _load_dem(file, table, folder):
         table.only(common + ["path", "variable"])
         path = _dem_path(table, folder)
         variable = table.string("variable", "topographic__elevation")
-        from .io.dem import read_netcdf_dem
+        from ..io.dem import read_netcdf_dem
 
         grid = table.call("path", read_netcdf_dem, path, variable=variable)
         crater, source = None, str(path)
     else:
-        from .io.dem import SAMPLE_DEM, read_sample_dem
+        from ..io.dem import SAMPLE_DEM, read_sample_dem
 
         table.only(common + ["name"])
         name = table.string("name", SAMPLE_DEM)
@@ -343,7 +343,7 @@ def _load_dem(file, table, folder):
             table.fail("name", f"is not a usable matplotlib sample DEM ({error})", name)
         crater, source = None, f"matplotlib sample data {name}"
     if table.has("window"):
-        from .io.dem import crop_grid
+        from ..io.dem import crop_grid
 
         window = table.pairs("window", "[[x0, x1], [y0, y1]] in m", min_length=2)
         if len(window) != 2 or not (window[0][1] > window[0][0] and window[1][1] > window[1][0]):
@@ -402,7 +402,7 @@ def _hydrograph(points):
 
 
 def _load_vents(file, entries, grid, crater):
-    from .params.vents import Vent
+    from ..params.vents import Vent
 
     if not isinstance(entries, list):
         raise SceneError(f"{file}: vents must be an array of tables [[vents]], "
@@ -446,7 +446,7 @@ def _check_vent_position(table, grid, vent):
 
 
 def _rheology_class(law):
-    from . import rheology
+    from .. import rheology
 
     return {
         "newtonian": rheology.Newtonian,
@@ -473,7 +473,7 @@ def _load_rheology(file, data, label="[rheology]", laws=RHEOLOGY_LAWS):
 
 
 def _load_bingham(file, table):
-    from .rheology import Bingham
+    from ..rheology import Bingham
 
     table.only(["law", "yield_strength", "regularisation", "base"])
     kwargs = {"yield_strength": table.number("yield_strength", low=0, inclusive=True)}
@@ -490,7 +490,7 @@ def _load_bingham(file, table):
 
 
 def _load_thermal(file, data):
-    from .params.thermal import Thermal
+    from ..params.thermal import Thermal
 
     table = _Table(file, "[thermal]", data)
     parameters = _parameters(Thermal)
@@ -502,7 +502,7 @@ def _load_thermal(file, data):
 
 
 def _lava_flow_parameters():
-    from .components.lava_flow import LavaFlow
+    from ..components.lava_flow import LavaFlow
 
     return _parameters(LavaFlow, skip=("grid", "vents", "rheology", "thermal"))
 
@@ -637,7 +637,7 @@ def build_scene(path):
     Examples
     --------
     >>> import os, tempfile
-    >>> from landlab_lava.scene_file import build_scene
+    >>> from landlab_lava.scenes.files import build_scene
     >>> text = '''
     ... [dem]
     ... kind = "cone"
@@ -665,7 +665,7 @@ def build_scene(path):
     >>> grid.shape, settings.duration, settings.output.name
     ((11, 11), 0.1, 'tiny.nc')
     """
-    from .components.lava_flow import LavaFlow
+    from ..components.lava_flow import LavaFlow
 
     scene = load_scene(path)
     file = Path(path).name
