@@ -150,7 +150,7 @@ from landlab_lava.io.dem import (  # noqa: E402
 from landlab_lava.scenes.files import SceneError, build_scene, load_scene  # noqa: E402
 from landlab_lava.scenes import jacksboro_fault  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 _ASC = """NCOLS 6
 NROWS 5
