@@ -76,6 +76,7 @@ the seed.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -481,10 +482,15 @@ def _empty_skin(spacing):
                 np.zeros((0, 3), dtype=np.int64), zero2, zero, 0)
 
 
+#: The per-region arrays of a :class:`Skin` the texture kernel reads.
+_Regions = namedtuple("_Regions", ["centres", "ident", "height", "roughness", "sharpness",
+                                   "region_start", "edge_gauge"])
+
+
 @njit(cache=True)
-def _evaluate_kernel(where, region, centres, ident, height, roughness, sharpness,
-                     region_start, edge_gauge, generators, generator_z, g_columns,
+def _evaluate_kernel(where, region, regions, generators, generator_z, g_columns,
                      base_radius, noise_cell, octaves, out):
+    centres, ident, height, roughness, sharpness, region_start, edge_gauge = regions
     inv_r = 1.0 / base_radius
     inv_noise = 1.0 / noise_cell
     m = _GAUGE_POWER
@@ -603,8 +609,9 @@ def evaluate_skin(skin, where, region, octaves=NOISE_OCTAVES):
     radius = _BASE_RADIUS * skin.spacing
     cells = PointColumns(skin.generators, radius)
     out = np.empty((where.shape[0], 6))
-    _evaluate_kernel(where, region, skin.centres, skin.ident, skin.height, skin.roughness,
-                     skin.sharpness, skin.region_start, skin.edge_gauge, cells.points,
+    regions = _Regions(skin.centres, skin.ident, skin.height, skin.roughness,
+                       skin.sharpness, skin.region_start, skin.edge_gauge)
+    _evaluate_kernel(where, region, regions, cells.points,
                      np.ascontiguousarray(skin.generator_z[cells.order]), cells.columns,
                      radius, _NOISE_CELL * skin.spacing, int(octaves), out)
     return out
