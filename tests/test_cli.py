@@ -288,7 +288,7 @@ def test_demo_plumbing_with_a_stand_in_solver(tmp_path, capsys, monkeypatch):
     assert (lava.vents[0].x, lava.vents[0].y) == pytest.approx((120.0, 120.0))
     assert sorted(os.listdir(out_dir)) == ["demo.nc", "demo_series.nc",
                                            "demo_series_particles.nc", "demo_thickness.png"]
-    with xr.open_dataset(out_dir / "demo_series.nc") as ds:
+    with xr.open_dataset(out_dir / "demo_series.nc", decode_times=False) as ds:
         np.testing.assert_allclose(ds["time"].values, [0.0, 4.0, 8.0, 12.0])  # one per chunk
     with xr.open_dataset(out_dir / "demo_series_particles.nc") as ds:
         assert int(ds["complete_slices"]) == 4 and int(ds["complete_obs"]) == 5 + 10 + 15
@@ -341,7 +341,7 @@ def test_run_scene_end_to_end_then_render(tmp_path, capsys, monkeypatch):
     report = capsys.readouterr().out.strip().splitlines()
     assert report[:-1] == [f"wrote {os.path.join('out', name)}" for name in expected]
     assert "wall time" in report[-1] and "particle-steps/s" in report[-1]
-    with xr.open_dataset(out_dir / "tiny.nc") as ds:
+    with xr.open_dataset(out_dir / "tiny.nc", decode_times=False) as ds:
         np.testing.assert_allclose(ds["time"].values, [0.0, 0.1, 0.2, 0.3])
         assert ds["lava__thickness"].dims == ("time", "y", "x")
         assert float(ds["lava__thickness"][-1].sum()) > 0.0  # lava came out

@@ -55,10 +55,13 @@ def test_series_reopens_with_the_in_memory_fields(tmp_path):
     node_fields = [name for name, meta in LavaFlow._info.items() if meta["mapping"] == "node"]
     assert writer.fields == node_fields
     assert writer.n_slices == 3
-    with xr.open_dataset(path) as ds:  # plain xarray, no helper
+    with xr.open_dataset(path) as ds:  # plain xarray decodes CF times to dates
+        np.testing.assert_array_equal(
+            (ds["time"].values - np.datetime64("1970-01-01")) / np.timedelta64(1, "s"), times)
+    with xr.open_dataset(path, decode_times=False) as ds:  # plain xarray, no helper
         assert ds.sizes["time"] == 3
         np.testing.assert_array_equal(ds["time"].values, times)
-        assert ds["time"].attrs["units"] == "s"
+        assert ds["time"].attrs["units"] == "seconds since 1970-01-01 00:00:00"
         assert ds["time"].attrs["standard_name"] == "time"
         np.testing.assert_array_equal(ds["x"].values, 100.0 + np.arange(12))
         np.testing.assert_array_equal(ds["y"].values, 200.0 + np.arange(9))
@@ -68,7 +71,8 @@ def test_series_reopens_with_the_in_memory_fields(tmp_path):
         for name in node_fields:
             var = ds[name]
             assert var.dims == ("time", "y", "x")
-            assert var.attrs["units"] == LavaFlow._info[name]["units"]
+            units = LavaFlow._info[name]["units"]
+            assert var.attrs["units"] == {"degC": "degree_Celsius"}.get(units, units)
             assert var.attrs["long_name"] == LavaFlow._info[name]["doc"]
             for k in range(3):
                 np.testing.assert_array_equal(

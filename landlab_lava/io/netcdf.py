@@ -6,8 +6,9 @@ Files
     The node fields of :class:`~landlab_lava.LavaFlow` (those of its
     ``_info`` that are on the grid, or the ``fields`` asked for), one slice
     per :meth:`NetCDFWriter.write`, on dims ``(time, y, x)``, with the
-    coordinates ``time`` (s since the start of the run), ``y`` and ``x``
-    (m, the node positions). Each variable has ``units`` and ``long_name``
+    coordinates ``time`` (``seconds since`` the start of the run: the
+    ``start_date`` given, else a nominal 1970-01-01, see :data:`NOMINAL_START`),
+    ``y`` and ``x`` (m, the node positions). Each variable has ``units`` and ``long_name``
     (the ``doc`` of ``_info``), and ``standard_name`` where CF has one. The
     file also carries Landlab's description of the raster (``shape``,
     ``xy_spacing``, ``xy_of_lower_left``, ``status_at_node`` and the global
@@ -19,6 +20,21 @@ Files
     back whole by ``landlab.io.netcdf.from_netcdf``. Landlab's reader does
     not read a time series, so this is how a Landlab user gets the state
     back. Rewritten after each slice under a temporary name, then renamed.
+
+CF-1.8
+------
+Both files follow CF-1.8 (checked in the tests with the IOOS
+``compliance-checker``, ``--test cf:1.8``): ``Conventions = "CF-1.8"``;
+``time`` in ``seconds since <start>`` with ``standard_name = "time"``;
+units CF knows (``degC`` is written ``degree_Celsius``, :data:`CF_UNITS`);
+``_FillValue`` (NaN) on the float fields; ``standard_name`` where CF has
+one (:data:`STANDARD_NAMES`); and, for a grid with a CRS (``grid.georef``,
+:mod:`landlab_lava.io.georef`), a ``spatial_ref`` variable with the CF
+grid-mapping attributes of ``pyproj.CRS.to_cf()`` (``crs_wkt`` included)
+named by each field's ``grid_mapping``. In ``<stem>_final.nc`` the fields
+are on Landlab's ``(time, node)`` with the auxiliary coordinates
+``x_of_node`` and ``y_of_node``. Read the series with :func:`open_output`
+(times as seconds); ``xarray.open_dataset`` decodes them to dates.
 ``<stem>_particles.nc``
     (``particles=True``) the particle snapshots, as a contiguous list of
     observations: every variable of :attr:`LavaFlow.particles` on the one
@@ -57,10 +73,23 @@ __all__ = [
     "open_particles",
     "sibling_paths",
     "STANDARD_NAMES",
+    "CF_UNITS",
+    "NOMINAL_START",
+    "time_units",
 ]
 
 #: CF standard names of the node fields that have one.
 STANDARD_NAMES = {"topographic__elevation": "surface_altitude"}
+
+#: Units written in CF (UDUNITS) spelling instead of the component's.
+CF_UNITS = {"degC": "degree_Celsius", "deg C": "degree_Celsius", "K": "K", "-": "1"}
+
+#: The reference date of ``time`` when the run gives none: time 0 is the
+#: start of the run; the date itself is nominal.
+NOMINAL_START = "1970-01-01 00:00:00"
+
+#: The name of the grid-mapping variable.
+GRID_MAPPING = "spatial_ref"
 
 #: The netCDF format of every file written here (classic, 64-bit offsets).
 FORMAT = "NETCDF3_64BIT_OFFSET"
@@ -124,6 +153,87 @@ def _fill_value(code):
     return np.nan if code[0] == "f" else None
 
 
+def time_units(start_date=None):
+    """CF units of the time coordinate: ``seconds since`` the run's start.
+
+    Parameters
+    ----------
+    start_date : str, datetime.datetime or None
+        The date and time of the start of the run (time 0), ISO 8601
+        (``"2021-09-19T14:10:00"``, UTC unless it says otherwise); None for
+        :data:`NOMINAL_START`.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        If ``start_date`` is not a date.
+
+    Examples
+    --------
+    >>> time_units()
+    'seconds since 1970-01-01 00:00:00'
+    >>> time_units("2021-09-19T14:10")
+    'seconds since 2021-09-19 14:10:00'
+    >>> time_units("2021-09-19T16:10:00+02:00")
+    'seconds since 2021-09-19 14:10:00'
+    """
+    import datetime as _dt
+
+    if start_date is None:
+        return f"seconds since {NOMINAL_START}"
+    when = start_date
+    if isinstance(when, str):
+        try:
+            when = _dt.datetime.fromisoformat(when.strip().replace("Z", "+00:00"))
+        except ValueError:
+            raise ValueError(f"start_date: expected an ISO 8601 date and time such as "
+                             f"'2021-09-19T14:10:00', got {start_date!r}") from None
+    elif isinstance(when, _dt.date) and not isinstance(when, _dt.datetime):
+        when = _dt.datetime(when.year, when.month, when.day)
+    if not isinstance(when, _dt.datetime):
+        raise ValueError(f"start_date: expected a date, got {start_date!r}")
+    if when.tzinfo is not None:
+        when = when.astimezone(_dt.timezone.utc).replace(tzinfo=None)
+    return f"seconds since {when:%Y-%m-%d %H:%M:%S}"
+
+
+def _time_attrs(units, start_date):
+    origin = ("the start of the run" if start_date is not None
+              else "the start of the run (the date is nominal: none was given)")
+    return {"units": units, "standard_name": "time", "axis": "T", "calendar": "standard",
+            "long_name": f"simulated time since {origin}"}
+
+
+def _cf_units(units):
+    return CF_UNITS.get(units, units)
+
+
+def _grid_mapping(grid):
+    """CF grid-mapping attributes of the grid's CRS, or None without one."""
+    from .georef import get_georef
+
+    georef = get_georef(grid)
+    if georef is None or georef.crs is None:
+        return None
+    crs = georef.pyproj_crs
+    attrs = {k: v for k, v in crs.to_cf().items() if v is not None}
+    attrs.setdefault("crs_wkt", crs.to_wkt())
+    attrs["spatial_ref"] = attrs["crs_wkt"]  # the name GDAL reads
+    attrs["long_name"] = f"coordinate reference system: {georef.crs_name}"
+    return attrs
+
+
+def _landlab_attrs():
+    """long_name of the variables of Landlab's raster description."""
+    return {"shape": "number of node rows and columns of the raster grid",
+            "xy_spacing": "node spacing along x and y (m)",
+            "xy_of_lower_left": "x and y of the lower-left node (m)"}
+
+
 class NetCDFWriter:
     """Append the lava fields to a netCDF time series, one slice per call.
 
@@ -147,6 +257,9 @@ class NetCDFWriter:
     final : bool, optional
         Keep ``<stem>_final.nc``, the latest slice in Landlab's layout,
         for ``landlab.io.netcdf.from_netcdf`` (default True).
+    start_date : str or datetime.datetime, optional
+        The date and time of time 0 (ISO 8601, UTC unless it says); the
+        time coordinate is ``seconds since`` it (:func:`time_units`).
 
     Attributes
     ----------
@@ -177,7 +290,8 @@ class NetCDFWriter:
     {'time': 2, 'y': 6, 'x': 7} [0.   0.01]
     """
 
-    def __init__(self, path, grid, fields=None, particles=False, attrs=None, final=True):
+    def __init__(self, path, grid, fields=None, particles=False, attrs=None, final=True,
+                 start_date=None):
         shape = getattr(grid, "shape", None)
         if shape is None or len(shape) != 2:
             raise ValueError("grid: expected a landlab RasterModelGrid")
@@ -201,6 +315,8 @@ class NetCDFWriter:
             if not isinstance(key, str) or not isinstance(value, (str, int, float)) or (
                     isinstance(value, bool)):
                 raise ValueError(f"attrs: {key!r} must be a string or a number, got {value!r}")
+        self.time_units = time_units(start_date)
+        self._start_date = start_date
         self.grid = grid
         self.fields = fields
         self.attrs = attrs
@@ -302,6 +418,7 @@ class NetCDFWriter:
             "Conventions": "CF-1.8",
             "title": "landlab-lava time series of node fields",
             "source": "landlab-lava",
+            "history": "written by landlab_lava.io.netcdf.NetCDFWriter",
             "grid_type": "uniform_rectilinear",
             "layout": "node fields on (time, y, x); complete_slices counts the "
                       "slices fully written (read with landlab_lava.io.netcdf.open_output)",
@@ -316,8 +433,12 @@ class NetCDFWriter:
             handle.createDimension("dim", 2)
             handle.createDimension("node", grid.number_of_nodes)
             t = handle.createVariable("time", "f8", ("time",))
-            t.setncatts({"units": "s", "standard_name": "time", "axis": "T",
-                         "long_name": "simulated time since the start of the run"})
+            t.setncatts(_time_attrs(self.time_units, self._start_date))
+            mapping = _grid_mapping(grid)
+            if mapping is not None:
+                crs = handle.createVariable(GRID_MAPPING, "i4", ())
+                crs.setncatts(mapping)
+                crs.assignValue(0)
             for name, values, axis in (("x", x, "X"), ("y", y, "Y")):
                 v = handle.createVariable(name, "f8", (name,))
                 v.setncatts({"units": "m", "axis": axis,
@@ -330,6 +451,8 @@ class NetCDFWriter:
                 v = handle.createVariable(name, code, ("time", "y", "x"),
                                           fill_value=_fill_value(code))
                 v.setncatts(self._field_attrs(name))
+                if mapping is not None:
+                    v.grid_mapping = GRID_MAPPING
             # Landlab's description of the raster (landlab.io.netcdf.from_netcdf).
             landlab = {
                 "shape": ("i4", np.asarray(grid.shape, dtype=np.int32)),
@@ -337,7 +460,9 @@ class NetCDFWriter:
                 "xy_of_lower_left": ("f8", np.asarray(grid.xy_of_lower_left, dtype=float)),
             }
             for name, (code, values) in landlab.items():
-                handle.createVariable(name, code, ("dim",))[:] = values
+                v = handle.createVariable(name, code, ("dim",))
+                v.long_name = _landlab_attrs()[name]
+                v[:] = values
             status = handle.createVariable("status_at_node", "i1", ("node",))
             status.long_name = "Landlab node status (0 core, 1 fixed value, 4 closed, ...)"
             status[:] = np.asarray(grid.status_at_node, dtype=np.int8)
@@ -354,6 +479,7 @@ class NetCDFWriter:
                     "Conventions": "CF-1.8",
                     "title": "landlab-lava particle snapshots",
                     "source": "landlab-lava",
+                    "history": "written by landlab_lava.io.netcdf.NetCDFWriter",
                     "layout": "contiguous list of observations on dim obs; slice is the "
                               "index of the time slice in the series file; complete_obs "
                               "counts the observations of complete slices (read with "
@@ -376,16 +502,15 @@ class NetCDFWriter:
 
     def _field_attrs(self, name):
         attrs = _field_attrs(self.grid, name, self._info or FIELD_ATTRS)
+        attrs["units"] = _cf_units(attrs["units"])
         if name in STANDARD_NAMES:
             attrs["standard_name"] = STANDARD_NAMES[name]
         return attrs
 
-    @staticmethod
-    def _particle_layout(snapshot):
+    def _particle_layout(self, snapshot):
         layout = {
             "slice": ("i4", {"long_name": "index of the time slice in the series file"}),
-            "time": ("f8", {"units": "s", "standard_name": "time",
-                            "long_name": "simulated time since the start of the run"}),
+            "time": ("f8", _time_attrs(self.time_units, self._start_date)),
             "particle_id": ("i4", {"long_name": "lasting identity of the particle"}),
         }
         for name, var in snapshot.data_vars.items():
@@ -393,6 +518,9 @@ class NetCDFWriter:
                 continue
             code = _classic_dtype(var.values[:0], name)[1]
             attrs = {k: v for k, v in var.attrs.items() if isinstance(v, (str, int, float))}
+            attrs.setdefault("long_name", f"{name.replace('_', ' ')} of the particle")
+            if "units" in attrs:
+                attrs["units"] = _cf_units(attrs["units"])
             if var.dtype == bool:
                 attrs.update({"flag_values": np.array([0, 1], dtype=np.int8),
                               "flag_meanings": "false true"})
@@ -427,11 +555,59 @@ class NetCDFWriter:
         self._n_obs = start + n
 
     def _write_final(self, time):
-        from landlab.io.netcdf import to_netcdf
+        dataset = _final_dataset(self.grid, self.fields, time, self.time_units,
+                                 self._start_date, self._field_attrs,
+                                 {**self._final_globals(), **self.attrs})
+        encoding = {name: {"_FillValue": None} for name in dataset.variables}
+        for name in self.fields:
+            key = f"at_node:{name}"
+            if dataset[key].dtype.kind == "f":
+                encoding[key] = {"_FillValue": np.nan}
+        _safe_write(self.final_path, lambda tmp: dataset.to_netcdf(
+            tmp, format="NETCDF4", encoding=encoding), suffix=".nc")
 
-        include = [f"at_node:{name}" for name in self.fields]
-        _safe_write(self.final_path, lambda tmp: to_netcdf(
-            self.grid, tmp, include=include, time=time, format="NETCDF4"), suffix=".nc")
+    def _final_globals(self):
+        return {"Conventions": "CF-1.8",
+                "title": "landlab-lava final state of the node fields",
+                "source": "landlab-lava",
+                "history": "written by landlab_lava.io.netcdf.NetCDFWriter",
+                "series_file": self.path.name}
+
+
+def _final_dataset(grid, fields, time, units, start_date, field_attrs, global_attrs):
+    """The latest slice in Landlab's layout (``from_netcdf`` reads it), CF-1.8."""
+    import xarray as xr
+
+    n = grid.number_of_nodes
+    data = {
+        "shape": (("dim",), np.asarray(grid.shape, dtype=np.int32)),
+        "xy_spacing": (("dim",), np.asarray([grid.dx, grid.dy], dtype=float)),
+        "xy_of_lower_left": (("dim",), np.asarray(grid.xy_of_lower_left, dtype=float)),
+        "status_at_node": (("node",), np.asarray(grid.status_at_node, dtype=np.int8),
+                           {"long_name": "Landlab node status (0 core, 1 fixed value, "
+                                         "4 closed, ...)"}),
+    }
+    ds = xr.Dataset({name: value for name, value in data.items()},
+                    attrs={**global_attrs, "grid_type": "uniform_rectilinear"})
+    for name, text in _landlab_attrs().items():
+        ds[name].attrs["long_name"] = text
+    ds.coords["time"] = ("time", np.asarray([time], dtype=float),
+                         _time_attrs(units, start_date))
+    mapping = _grid_mapping(grid)
+    for axis, values in (("x", grid.x_of_node), ("y", grid.y_of_node)):
+        ds.coords[f"{axis}_of_node"] = ("node", np.asarray(values, dtype=float), {
+            "units": "m", "standard_name": f"projection_{axis}_coordinate",
+            "long_name": f"{axis} of node"})
+    for name in fields:
+        values, _ = _classic_dtype(np.asarray(grid.at_node[name]).reshape(1, n), name)
+        attrs = dict(field_attrs(name))
+        attrs["coordinates"] = "y_of_node x_of_node"
+        if mapping is not None:
+            attrs["grid_mapping"] = GRID_MAPPING
+        ds[f"at_node:{name}"] = (("time", "node"), values, attrs)
+    if mapping is not None:
+        ds[GRID_MAPPING] = ((), np.int32(0), mapping)
+    return ds
 
 
 def _create_then_open(path, build, netCDF4):
@@ -467,7 +643,9 @@ def open_output(path):
     xarray.Dataset
         Opened lazily (close it, or use it in a ``with`` block), with the
         ``time`` dimension cut to the slices completely written: a run
-        killed while writing a slice leaves that slice out.
+        killed while writing a slice leaves that slice out. Times are
+        seconds since the start of the run (not decoded to dates; the
+        ``units`` attribute gives the start's date).
 
     Raises
     ------
@@ -479,7 +657,7 @@ def open_output(path):
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no such file: {str(path)!r}")
-    ds = xr.open_dataset(path)
+    ds = xr.open_dataset(path, decode_times=False)
     return _complete(ds, "complete_slices", "time")
 
 
@@ -518,7 +696,7 @@ def open_particles(path, slice=None):
         path = sibling_paths(path)["particles"]
     if not path.is_file():
         raise FileNotFoundError(f"no such file: {str(path)!r}")
-    ds = _complete(xr.open_dataset(path), "complete_obs", "obs")
+    ds = _complete(xr.open_dataset(path, decode_times=False), "complete_obs", "obs")
     if slice is None:
         return ds
     with ds:
