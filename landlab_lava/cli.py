@@ -17,6 +17,14 @@ render OUTPUT.nc
     Draw PNG maps of the last slice of a time series and a GIF of the lava
     thickness over time, next to the file. With ``--skin``: 3D frames of the
     lava skin on the terrain (:mod:`landlab_lava.visual`) and a GIF of them.
+warmup
+    Compile the solver's numba kernels ahead (tiny runs of each SPH method),
+    so that the first real run starts at once. ``demo`` and ``run`` say so,
+    once, when they find the kernels not yet compiled (:func:`kernel_cache`).
+
+``landlab-lava --version`` prints the version. ``run`` also writes the GIS
+products of the run (:func:`landlab_lava.io.gis.write_gis_products`) beside
+the netCDF file, unless ``--no-gis`` or ``[run] gis = false``.
 
 Errors from bad options end the program with a one-line message on stderr
 and a non-zero exit status, without a traceback (``--traceback`` shows it).
@@ -80,6 +88,13 @@ RENDER_MAX_FRAMES = 100
 RENDER_RESOLUTION = (1280, 720)
 #: Smallest and largest frame side of ``render --skin`` (pixels).
 RENDER_MIN_SIDE, RENDER_MAX_SIDE = 16, 8192
+# --- first contact -----------------------------------------------------------
+#: Rough wall time (s) of compiling the kernels on a cold numba cache, as
+#: measured for ``landlab-lava demo`` on a 2-core machine (README).
+COLD_COMPILE_SECONDS = 60
+#: The tiny runs of ``warmup``: (method, thermal) pairs.
+WARMUP_RUNS = (("wcsph", "crust"), ("wcsph", False), ("implicit", "crust"),
+               ("implicit", False))
 # -----------------------------------------------------------------------------
 
 
@@ -146,6 +161,7 @@ def build_parser():
     parser.add_argument(
         "--traceback", action="store_true", help="show the full traceback of an error"
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
 
@@ -203,6 +219,9 @@ def build_parser():
     )
     run.add_argument("--no-maps", action="store_true", help="do not draw the PNG maps")
     run.add_argument(
+        "--no-gis", action="store_true",
+        help="do not write the GIS products (GeoTIFFs and the inundation GeoJSON)")
+    run.add_argument(
         "--threads", type=_positive_int, default=None, metavar="N",
         help="threads of the solver's parallel loops (numba.set_num_threads); "
              "1 is fastest for small runs on a busy machine",
@@ -239,7 +258,110 @@ def build_parser():
         help="frame size of --skin in pixels",
     )
     render.set_defaults(func=run_render)
+
+    warmup = commands.add_parser(
+        "warmup",
+        help="compile the solver's kernels ahead (once per installation)",
+        description=(
+            "Compile and cache the numba kernels of the solver by running a tiny scene "
+            "with each SPH method, with and without heat transfer, so that later runs "
+            "start at once. Takes about a minute the first time, a few seconds after."),
+    )
+    warmup.set_defaults(func=run_warmup)
     return parser
+
+
+def _version():
+    """The installed version of landlab-lava (without importing the solver)."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("landlab-lava")
+    except (ImportError, PackageNotFoundError):
+        return "unknown"
+
+
+def kernel_cache():
+    """How many of the solver's cached numba kernels are compiled on disk.
+
+    Looks at every numba function with ``cache=True`` in the solver's
+    packages (``landlab_lava.sph``, ``.grids``, ``.methods``) and asks
+    numba's cache whether it holds a compiled version for the current
+    source; nothing is compiled.
+
+    Returns
+    -------
+    (int, int)
+        ``(cached, total)``; ``(0, 0)`` if it cannot tell.
+    """
+    import importlib
+    import pkgutil
+
+    try:
+        import landlab_lava
+        from numba.core.dispatcher import Dispatcher
+    except ImportError:
+        return 0, 0
+    cached = total = 0
+    for info in pkgutil.walk_packages(landlab_lava.__path__, "landlab_lava."):
+        parts = info.name.split(".")
+        if len(parts) < 2 or parts[1] not in ("sph", "grids", "methods"):
+            continue
+        try:
+            module = importlib.import_module(info.name)
+        except Exception:  # noqa: BLE001 - a module that does not import: skip it
+            continue
+        for obj in vars(module).values():
+            if not isinstance(obj, Dispatcher) or getattr(
+                    obj.py_func, "__module__", None) != info.name:
+                continue
+            cache = getattr(obj, "_cache", None)
+            cache_file = getattr(cache, "_cache_file", None)
+            if cache_file is None:
+                continue
+            total += 1
+            try:
+                if cache_file._load_index():
+                    cached += 1
+            except Exception:  # noqa: BLE001 - numba's private API moved: cannot tell
+                return 0, 0
+    return cached, total
+
+
+_ANNOUNCED = False
+
+
+def announce_compilation(err=None):
+    """On a cold numba cache, say once that the kernels will be compiled.
+
+    The cache is cold when none of the solver's cached kernels is compiled
+    on disk (:func:`kernel_cache`): a fresh installation, or a changed
+    source. (Only the kernels called from Python get a cache entry of their
+    own, so a warm cache never holds all of them.)
+
+    Parameters
+    ----------
+    err : file, optional
+        Where to say it; by default ``sys.stderr``.
+
+    Returns
+    -------
+    bool
+        Whether the cache was found cold (and the message written).
+    """
+    global _ANNOUNCED
+    if _ANNOUNCED:
+        return False
+    cached, total = kernel_cache()
+    _ANNOUNCED = True
+    if total == 0 or cached > 0:
+        return False
+    err = sys.stderr if err is None else err
+    print(f"{PROG}: compiling the solver's numba kernels for the first time ({cached} of "
+          f"{total} cached): this takes about {COLD_COMPILE_SECONDS} s more, once; later "
+          f"runs start in seconds ('{PROG} warmup' compiles them ahead)", file=err,
+          flush=True)
+    return True
 
 
 def _import_solver():
@@ -284,6 +406,8 @@ def run_demo(args, out=None):
     from landlab_lava.scenes import synthetic_volcano
 
     LavaFlow, Vent, VFT, Thermal, Crust = _import_solver()
+    if getattr(LavaFlow, "__module__", "").startswith("landlab_lava."):
+        announce_compilation()
 
     grid, (vx, vy) = synthetic_volcano(**DEMO_SCENE)
     lava = LavaFlow(
@@ -467,7 +591,9 @@ def run_scene(args, out=None):
         output, grid, particles=settings.particles,
         attrs={"title": settings.title, "scene_file": settings.scene.name,
                "history": f"{PROG} run {settings.scene.name}"},
+        start_date=getattr(settings, "start_date", None),
     )
+    announce_compilation()
     times = settings.output_times
     progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
     try:
@@ -488,6 +614,7 @@ def run_scene(args, out=None):
         written.append(writer.particles_path)
     if not args.no_maps:
         written += render_maps(writer.path)
+    written += _write_gis(grid, writer.path, settings, args)
     wall = time.perf_counter() - start
     stats = lava.stats
     for path in written:
@@ -502,6 +629,62 @@ def run_scene(args, out=None):
         "particle-steps/s",
         file=out,
     )
+    return 0
+
+
+def _write_gis(grid, series, settings, args):
+    """The GIS products of a run beside its series ``<stem>.nc``: ``<stem>_*.tif``."""
+    if getattr(args, "no_gis", False) or not getattr(settings, "gis", True):
+        return []
+    from landlab_lava.io.gis import write_gis_products
+
+    written = write_gis_products(
+        grid, series.parent, stem=series.stem,
+        formats=getattr(settings, "gis_formats", ("geotiff",)),
+        threshold=getattr(settings, "inundation_threshold", 0.0))
+    return list(written.values())
+
+
+def run_warmup(args, out=None):
+    """Run the ``warmup`` subcommand: compile the kernels with tiny runs.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Nothing is read from it.
+    out : file, optional
+        Where the report goes; by default ``sys.stdout``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    out = sys.stdout if out is None else out
+    LavaFlow, Vent, VFT, Thermal, Crust = _import_solver()
+    from landlab_lava.scenes import synthetic_volcano
+
+    cached, total = kernel_cache()
+    print(f"{cached} of {total} kernels cached before", file=out, flush=True)
+    start = time.perf_counter()
+    for method, thermal in WARMUP_RUNS:
+        tick = time.perf_counter()
+        grid, (vx, vy) = synthetic_volcano(shape=(15, 15), spacing=2.0, height=4.0,
+                                           radius=12.0, crater_radius=3.0,
+                                           crater_depth=0.5)
+        heat = Thermal(crust=Crust()) if thermal == "crust" else False
+        lava = LavaFlow(grid, vents=[Vent(x=vx, y=vy, effusion_rate=5.0, temperature=1150.0,
+                                          radius=1.0)],
+                        particle_spacing=0.5, rheology=VFT.basalt(), thermal=heat,
+                        method=method)
+        lava.add_lava(x=vx, y=vy, radius=2.0, height=1.0, temperature=1150.0)
+        lava.run_one_step(0.05)
+        lava.run_one_step(0.05)
+        print(f"{method}, {'cooling with a crust' if heat else 'isothermal'}: "
+              f"{time.perf_counter() - tick:.1f} s", file=out, flush=True)
+    cached, total = kernel_cache()
+    print(f"{cached} of {total} kernels cached; warm-up took "
+          f"{time.perf_counter() - start:.1f} s", file=out)
     return 0
 
 

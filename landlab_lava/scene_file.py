@@ -8,11 +8,16 @@ whose message names the file and the key)::
     description = "..."                              # optional
 
     [dem]
-    kind = "cone"            # "cone" | "esri_ascii" | "netcdf" | "sample"
+    kind = "cone"            # "cone" | "geotiff" | "raster" | "esri_ascii" | "netcdf" | "sample"
     # cone: the keyword arguments of landlab_lava.scenes.synthetic_volcano
     shape = [41, 41]         # node rows, columns
     spacing = 10.0           # m
     height = 100.0           # m
+    # geotiff or raster (any file GDAL reads; "kind" may be left out when "path"
+    #             is given): path = "dem.tif", nodata = -9999 (besides the file's),
+    #             crs = "EPSG:32633" (only for a file without one), band = 1,
+    #             geographic = "reproject" | "refuse" (a lon/lat DEM: to the UTM zone
+    #             of its centre, or an error), resolution = 10.0 (m, when reprojected)
     # esri_ascii: path = "dem.asc", nodata = -9999 (default: the file's NODATA_VALUE)
     # netcdf:     path = "dem.nc", variable = "topographic__elevation"
     # sample:     name = "jacksboro_fault_dem.npz" (matplotlib's sample DEM)
@@ -22,6 +27,8 @@ whose message names the file and the key)::
     [[vents]]                # any number of vents
     x = "crater"             # m, or "crater" (cone only) or "summit" (highest core node)
     y = "crater"
+    # crs = "EPSG:4326"      # x, y in this CRS (x = longitude, y = latitude for lon/lat);
+                             # by default the DEM's own coordinates (m)
     effusion_rate = 20.0     # m3/s, or [[t0, q0], [t1, q1], ...] piecewise linear in time
     temperature = 1150.0     # degC
     radius = 5.0             # m
@@ -45,6 +52,12 @@ whose message names the file and the key)::
     output_interval = 5.0    # s between slices of the netCDF time series
     output = "cone_output/cone.nc"
     particles = false        # also write particle snapshots
+    start_date = "2021-09-19T14:10:00Z"  # optional: the date of time 0 (CF time units)
+    gis = true               # write the GIS products beside the netCDF (GeoTIFFs of
+                             # thickness, max thickness, arrival time, deposit and an
+                             # inundation mask, and the inundation outline as GeoJSON)
+    gis_formats = ["geotiff"]  # and/or "esri_ascii"
+    inundation_threshold = 0.0  # m: a node is inundated where lava__max_thickness > it
     particle_spacing = 2.0   # m, and any other keyword of LavaFlow:
     # density, sound_speed, slip_length, update_topography, arrival_thickness, ...
 
@@ -83,7 +96,7 @@ __all__ = ["SceneError", "RunSettings", "load_scene", "build_scene", "DEM_KINDS"
            "RHEOLOGY_LAWS"]
 
 #: The kinds of ``[dem]``.
-DEM_KINDS = ("cone", "esri_ascii", "netcdf", "sample")
+DEM_KINDS = ("cone", "geotiff", "raster", "esri_ascii", "netcdf", "sample")
 
 #: The laws of ``[rheology]``.
 RHEOLOGY_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni", "stora1999", "bingham")
@@ -117,6 +130,14 @@ class RunSettings:
         The netCDF time series to write.
     particles : bool
         Whether to write particle snapshots too.
+    start_date : str or datetime.datetime or None
+        The date of time 0, for the CF time units of the netCDF files.
+    gis : bool
+        Whether to write the GIS products (:mod:`landlab_lava.io.gis`).
+    gis_formats : tuple of str
+        Their raster formats (``"geotiff"``, ``"esri_ascii"``).
+    inundation_threshold : float
+        Thickness (m) above which a node counts as inundated.
     """
 
     scene: Path
@@ -125,6 +146,10 @@ class RunSettings:
     output_interval: float
     output: Path
     particles: bool
+    start_date: object = None
+    gis: bool = True
+    gis_formats: tuple = ("geotiff",)
+    inundation_threshold: float = 0.0
 
     @property
     def output_times(self):
@@ -295,7 +320,10 @@ def _read_toml(path):
 def _load_dem(file, table, folder):
     from .scenes import synthetic_volcano
 
-    kind = table.string("kind", choices=DEM_KINDS)
+    if not table.has("kind") and table.has("path"):
+        kind = "raster"
+    else:
+        kind = table.string("kind", choices=DEM_KINDS)
     common = ["kind", "window", "boundaries"]
     if kind == "cone":
         cone = _parameters(synthetic_volcano)
@@ -316,6 +344,9 @@ def _load_dem(file, table, folder):
                 kwargs[key] = table.number(key)
         grid, crater = table.call(None, synthetic_volcano, **kwargs)
         source = "synthetic cone"
+    elif kind in ("geotiff", "raster"):
+        grid, source = _load_raster_dem(table, folder, common)
+        crater = None
     elif kind == "esri_ascii":
         table.only(common + ["path", "nodata"])
         path = _dem_path(table, folder)
@@ -356,6 +387,36 @@ def _load_dem(file, table, folder):
     return grid, crater, source
 
 
+def _load_raster_dem(table, folder, common):
+    """``[dem] kind = "geotiff"`` or ``"raster"``: any file GDAL reads, by read_dem."""
+    import warnings
+
+    from .io.dem import ReprojectionWarning, read_dem
+
+    table.only(common + ["path", "nodata", "crs", "band", "geographic", "resolution"])
+    path = _dem_path(table, folder)
+    kwargs = {"nodata": table.number("nodata", None),
+              "crs": table.string("crs", None),
+              "geographic": table.string("geographic", "reproject",
+                                         choices=("reproject", "refuse")),
+              "resolution": table.number("resolution", None, low=0)}
+    band = table.integer("band", 1)
+    if band < 1:
+        table.fail("band", "must be an integer >= 1", band)
+    kwargs["band"] = band
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ReprojectionWarning)
+        grid = table.call("path", read_dem, path, **kwargs)
+    for warning in caught:  # say it again, naming the scene file
+        if issubclass(warning.category, ReprojectionWarning):
+            warnings.warn(f"{table.file}: [dem] {warning.message}", ReprojectionWarning,
+                          stacklevel=4)
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename,
+                                   warning.lineno)
+    return grid, str(path)
+
+
 def _dem_path(table, folder):
     text = table.string("path")
     path = Path(text).expanduser()
@@ -378,6 +439,19 @@ def _position(table, key, grid, crater):
             return _summit(grid)[0 if key == "x" else 1]
         table.fail(key, "must be a number (m), 'crater' or 'summit'", value)
     return table.number(key)
+
+
+def _position_in_crs(table, grid):
+    """``x``, ``y`` given in the table's ``crs``, as grid coordinates (m)."""
+    from .io.georef import get_georef, to_grid_xy
+
+    crs = table.string("crs")
+    x, y = table.number("x"), table.number("y")
+    georef = get_georef(grid)
+    if georef is None or georef.crs is None:
+        table.fail("crs", "needs a DEM with a coordinate reference system ([dem] kind = "
+                   "'geotiff' or 'raster' with a CRS, or crs = ... there)", crs)
+    return table.call("crs", to_grid_xy, grid, x, y, crs=crs)
 
 
 def _summit(grid):
@@ -407,13 +481,16 @@ def _load_vents(file, entries, grid, crater):
     if not isinstance(entries, list):
         raise SceneError(f"{file}: vents must be an array of tables [[vents]], "
                          f"got {_describe(entries)}")
-    keys = ["x", "y", "effusion_rate", "temperature", "radius", "start", "stop"]
+    keys = ["x", "y", "crs", "effusion_rate", "temperature", "radius", "start", "stop"]
     vents = []
     for k, entry in enumerate(entries):
         table = _Table(file, f"[[vents]] #{k + 1}", entry)
         table.only(keys)
-        kwargs = {"x": _position(table, "x", grid, crater),
-                  "y": _position(table, "y", grid, crater)}
+        if table.has("crs"):
+            kwargs = dict(zip(("x", "y"), _position_in_crs(table, grid)))
+        else:
+            kwargs = {"x": _position(table, "x", grid, crater),
+                      "y": _position(table, "y", grid, crater)}
         rate = table.data.get("effusion_rate", _REQUIRED)
         if isinstance(rate, list):
             points = table.pairs("effusion_rate", "a number (m3/s) or a list of "
@@ -510,7 +587,8 @@ def _lava_flow_parameters():
 def _load_run(file, data, scene_path):
     table = _Table(file, "[run]", data)
     component = _lava_flow_parameters()
-    own = ["duration", "output_interval", "output", "particles"]
+    own = ["duration", "output_interval", "output", "particles", "start_date", "gis",
+           "gis_formats", "inundation_threshold"]
     table.only(own + list(component))
     duration = table.number("duration", low=0)
     interval = table.number("output_interval", duration, low=0)
@@ -519,6 +597,7 @@ def _load_run(file, data, scene_path):
     if output.suffix != ".nc":
         table.fail("output", "must be a path ending in .nc", str(output))
     particles = table.boolean("particles", False)
+    extra = _load_outputs(table)
     kwargs = {}
     for key, default in component.items():
         if not table.has(key):
@@ -528,7 +607,31 @@ def _load_run(file, data, scene_path):
         else:
             zero_ok = isinstance(default, numbers.Real) and default == 0
             kwargs[key] = table.number(key, low=0, inclusive=zero_ok)
-    return duration, interval, output, particles, kwargs
+    return duration, interval, output, particles, kwargs, extra
+
+
+def _load_outputs(table):
+    """``start_date``, ``gis``, ``gis_formats`` and ``inundation_threshold`` of [run]."""
+    import datetime
+
+    from .io.gis import FORMATS
+    from .io.netcdf import time_units
+
+    start = table.data.get("start_date")
+    if start is not None:
+        if not isinstance(start, (str, datetime.datetime, datetime.date)):
+            table.fail("start_date", "must be a date and time, e.g. 2021-09-19T14:10:00Z",
+                       start)
+        table.call("start_date", time_units, start)
+    gis = table.boolean("gis", True)
+    formats = table.data.get("gis_formats", ["geotiff"])
+    if not (isinstance(formats, list) and formats and all(
+            isinstance(f, str) and f in FORMATS for f in formats)):
+        table.fail("gis_formats", f"must be a list of {', '.join(map(repr, FORMATS))}",
+                   formats)
+    threshold = table.number("inundation_threshold", 0.0, low=0, inclusive=True)
+    return {"start_date": start, "gis": gis, "gis_formats": tuple(dict.fromkeys(formats)),
+            "inundation_threshold": threshold}
 
 
 def _load_lava(file, entries):
@@ -598,17 +701,26 @@ def load_scene(path):
     vents = _load_vents(file, data.get("vents", []), grid, crater)
     rheology, law = _load_rheology(file, data.get("rheology", {}))
     thermal = _load_thermal(file, data.get("thermal", {}))
-    duration, interval, output, particles, kwargs = _load_run(file, data["run"], path)
+    duration, interval, output, particles, kwargs, extra = _load_run(file, data["run"], path)
     lava = _load_lava(file, data.get("lava", []))
     for table, block in lava:
         for key in ("x", "y"):
             if key in block:
                 block[key] = _position(table, key, grid, crater)
     settings = RunSettings(scene=path, title=title, duration=duration,
-                           output_interval=interval, output=output, particles=particles)
+                           output_interval=interval, output=output, particles=particles,
+                           **extra)
     return {"grid": grid, "vents": vents, "rheology": rheology, "rheology_law": law,
             "thermal": thermal, "lava_flow": kwargs, "lava": lava, "settings": settings,
             "dem_source": source, "crater": crater}
+
+
+def _check_something_to_run(file, scene):
+    """A scene with neither vents nor lava would run empty: say so."""
+    if not scene["vents"] and not scene["lava"]:
+        raise SceneError(
+            f"{file}: the scene has no [[vents]] and no [[lava]], so there is no lava to "
+            "run; add a [[vents]] table (x, y, effusion_rate, ...) or a [[lava]] block")
 
 
 def build_scene(path):
@@ -631,7 +743,8 @@ def build_scene(path):
     Raises
     ------
     SceneError
-        If the file is not a valid scene (see :func:`load_scene`), or the
+        If the file is not a valid scene (see :func:`load_scene`), it has
+        neither ``[[vents]]`` nor ``[[lava]]`` (nothing to run), or the
         component refuses it (a vent off the grid, lava over closed nodes).
 
     Examples
@@ -669,6 +782,7 @@ def build_scene(path):
 
     scene = load_scene(path)
     file = Path(path).name
+    _check_something_to_run(file, scene)
     grid = scene["grid"]
     try:
         lava = LavaFlow(grid, vents=scene["vents"], rheology=scene["rheology"],

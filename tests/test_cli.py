@@ -337,9 +337,15 @@ def test_run_scene_end_to_end_then_render(tmp_path, capsys, monkeypatch):
     out_dir = tmp_path / "out"
     expected = ["tiny.nc", "tiny_final.nc", "tiny_particles.nc", "tiny_thickness.png",
                 "tiny_surface_temperature.png", "tiny_arrival_time.png"]
-    assert sorted(os.listdir(out_dir)) == sorted(expected)
+    # the GIS products, beside the netCDF (landlab_lava.io.gis)
+    gis = [f"tiny_{name}.tif" for name in ("thickness", "max_thickness", "arrival_time",
+                                           "deposit", "inundation")]
+    gis += ["tiny_inundation.geojson"]
+    assert sorted(os.listdir(out_dir)) == sorted(expected + gis)
     report = capsys.readouterr().out.strip().splitlines()
-    assert report[:-1] == [f"wrote {os.path.join('out', name)}" for name in expected]
+    assert report[:-1] == [f"wrote {os.path.join('out', name)}" for name in expected + gis]
+    for name in gis[:-1]:
+        assert (out_dir / name).read_bytes()[:4] == b"II*\x00"  # a (little-endian) TIFF
     assert "wall time" in report[-1] and "particle-steps/s" in report[-1]
     with xr.open_dataset(out_dir / "tiny.nc", decode_times=False) as ds:
         np.testing.assert_allclose(ds["time"].values, [0.0, 0.1, 0.2, 0.3])
@@ -369,7 +375,7 @@ def test_run_scene_end_to_end_then_render(tmp_path, capsys, monkeypatch):
 def test_run_output_option_and_progress_bar(tmp_path, capsys):
     scene = _write_scene(tmp_path, _TINY_SCENE.replace("particles = true", "particles = false"))
     target = tmp_path / "elsewhere" / "series.nc"
-    assert cli.main(["run", str(scene), "--output", str(target), "--no-maps"]) == 0
+    assert cli.main(["run", str(scene), "--output", str(target), "--no-maps", "--no-gis"]) == 0
     assert sorted(os.listdir(target.parent)) == ["series.nc", "series_final.nc"]
     captured = capsys.readouterr()
     assert "s simulated" in captured.err  # the tqdm bar, in simulated seconds
