@@ -34,6 +34,7 @@ def test_the_tutorials_are_there():
         "02_real_dem.ipynb",
         "03_lava_dams_a_river.ipynb",
         "04_validation_huppert.ipynb",
+        "05_geotiff_to_gis.ipynb",
     ]
 
 

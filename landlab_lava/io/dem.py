@@ -15,6 +15,9 @@ read_netcdf_dem
     CF raster with 1-D ``x``/``y`` coordinates.
 read_sample_dem
     matplotlib's sample DEM ``jacksboro_fault_dem.npz``, in metres.
+sample_geotiff
+    The path of the GeoTIFF DEM shipped with the package (SRTM, public
+    domain; ``landlab_lava/data/README.md``).
 crop_grid
     A window of a grid, as a new grid with the same node status.
 
@@ -38,7 +41,7 @@ import numpy as np
 from landlab import RasterModelGrid
 from landlab.grid.nodestatus import NodeStatus
 
-__all__ = ["read_dem", "ReprojectionWarning", "read_esri_ascii", "read_netcdf_dem", "read_sample_dem", "crop_grid",
+__all__ = ["read_dem", "ReprojectionWarning", "sample_geotiff", "read_esri_ascii", "read_netcdf_dem", "read_sample_dem", "crop_grid",
            "SAMPLE_DEM", "METRES_PER_DEGREE"]
 
 #: File name of matplotlib's sample DEM (Jacksboro fault, Tennessee, USA).
@@ -266,6 +269,36 @@ def read_sample_dem(name=SAMPLE_DEM):
     grid = RasterModelGrid(z.shape, xy_spacing=(dx, dy))
     grid.add_field(_FIELD, z.ravel().copy(), at="node", units="m")
     return _close_missing(grid)
+
+
+#: File name of the GeoTIFF DEM shipped in ``landlab_lava/data``.
+SAMPLE_GEOTIFF = "big_tujunga_srtm_30m.tif"
+
+
+def sample_geotiff():
+    """The path of the sample GeoTIFF DEM shipped with landlab-lava.
+
+    A 2.4 km square window of a 30 m SRTM DEM of the Big Tujunga
+    catchment, California, in UTM zone 11N (EPSG:32611); public domain
+    (source and licence in ``landlab_lava/data/README.md``).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> from landlab_lava.io.dem import read_dem, sample_geotiff
+    >>> grid = read_dem(sample_geotiff())
+    >>> grid.shape, float(grid.dx), grid.georef.crs_name
+    ((80, 80), 30.0, 'EPSG:32611')
+    """
+    from importlib.resources import files
+
+    path = Path(str(files("landlab_lava") / "data" / SAMPLE_GEOTIFF))
+    if not path.is_file():
+        raise FileNotFoundError(f"the sample DEM is not installed: {str(path)!r}")
+    return path
 
 
 def crop_grid(grid, window):
