@@ -200,6 +200,8 @@ def test_to_grid_xy_and_the_georef_checks(tmp_path):
     np.testing.assert_allclose(xs, [x, x + 30.0])
     with pytest.raises(ValueError, match="finite"):
         to_grid_xy(grid, np.nan, 0.0)
+    with pytest.raises(ValueError, match="cannot convert"):
+        to_grid_xy(grid, 15.0, 95.0)  # no such latitude
     with pytest.raises(ValueError, match="crs"):
         to_grid_xy(grid, 0.0, 0.0, crs="EPSG:nonsense")
     with pytest.raises(ValueError, match="no coordinate reference system"):

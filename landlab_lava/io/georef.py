@@ -223,6 +223,7 @@ def to_grid_xy(grid, x, y, crs="EPSG:4326"):
     (500000.0, 0.0)
     """
     from pyproj import Transformer
+    from pyproj.exceptions import ProjError
 
     georef = get_georef(grid)
     if georef is None or georef.crs is None:
@@ -234,7 +235,11 @@ def to_grid_xy(grid, x, y, crs="EPSG:4326"):
     if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys))):
         raise ValueError(f"x, y: must be finite, got {x!r}, {y!r}")
     transformer = Transformer.from_crs(source, georef.pyproj_crs, always_xy=True)
-    gx, gy = transformer.transform(xs, ys, errcheck=True)
+    try:
+        gx, gy = transformer.transform(xs, ys, errcheck=True)
+    except ProjError as error:
+        raise ValueError(f"x, y: cannot convert ({x!r}, {y!r}) from {source.name} to "
+                         f"{georef.crs_name} ({error})") from None
     gx, gy = np.asarray(gx, dtype=float), np.asarray(gy, dtype=float)
     if scalar:
         return float(gx), float(gy)
