@@ -5,14 +5,9 @@ grid to a method of :mod:`landlab_lava.methods` through the interface of
 :mod:`landlab_lava.methods.base` (and nothing else), and writes what the
 method gives back to node fields.
 """
-import math
-import numbers
 import os
-import pickle
-import tempfile
 
 import numpy as np
-import xarray as xr
 from landlab import Component, RasterModelGrid
 from landlab.grid.nodestatus import NodeStatus
 
@@ -405,68 +400,97 @@ class LavaFlow(Component):
             self._deposited = solid.copy()
 
     # --------------------------------------------------------- checkpoints
+    #: The layout of the state in a checkpoint file (the file format itself is
+    #: :mod:`landlab_lava.io.checkpoint`'s, with its own version and checksum).
     CHECKPOINT_VERSION = 3
+
+    def _settings_spec(self):
+        """The settings as plain data (vents, rheology and heat as specs)."""
+        st = dict(self._settings)
+        st["vents"] = [vent.spec(f"vents[{k}]") for k, vent in enumerate(st["vents"])]
+        st["rheology"] = st["rheology"].spec()
+        st["thermal"] = st["thermal"].spec() if st["thermal"] else False
+        return st
+
+    @staticmethod
+    def _settings_from_spec(spec):
+        st = dict(spec)
+        st["vents"] = [Vent(**vent) for vent in st["vents"]]
+        st["rheology"] = rheology_from_spec(st["rheology"])
+        st["thermal"] = Thermal.from_spec(st["thermal"]) if st["thermal"] else False
+        return st
+
+    def _grid_spec(self):
+        grid = self._grid
+        return {"shape": list(grid.shape), "spacing": [grid.dy, grid.dx],
+                "origin": [float(grid.y_of_node[0]), float(grid.x_of_node[0])]}
 
     def save_checkpoint(self, path):
         """Save everything needed to continue this run to ``path``.
 
-        The file (a pickle: load only checkpoints you trust) is written to a
-        temporary name beside ``path`` and renamed, so an interruption never
-        leaves a half-written checkpoint. Vents whose effusion rate is a
-        function must be picklable (a module-level function, not a lambda).
+        The file (:mod:`landlab_lava.io.checkpoint`: numbers, strings and
+        arrays in an ``.npz`` with a schema version and a SHA-256 checksum;
+        loading it executes nothing) is written to a temporary name beside
+        ``path`` and renamed, so an interruption never leaves a half-written
+        checkpoint. A vent whose effusion rate is a Python function cannot
+        be saved (give a number or ``[time, rate]`` pairs): ValueError,
+        before anything is written.
         """
-        fields = {name: np.array(self._grid.at_node[name]) for name in self._info}
+        from ..io.checkpoint import write_checkpoint
+
         state = {
-            "version": self.CHECKPOINT_VERSION,
-            "settings": self._settings,
+            "layout": self.CHECKPOINT_VERSION,
+            "settings": self._settings_spec(),
+            "grid": self._grid_spec(),
+            "method": [self._method_name, self._method_reason],
             "method_state": self._method.checkpoint(),
-            "method": (self._method_name, self._method_reason),
-            "fields": fields,
+            "fields": {name: np.array(self._grid.at_node[name]) for name in self._info},
             "deposited": self._deposited.copy(),
-            "grid_shape": tuple(self._grid.shape),
         }
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".checkpoint-", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as stream:
-                pickle.dump(state, stream, protocol=pickle.HIGHEST_PROTOCOL)
-            os.replace(tmp, path)
-        except Exception:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        write_checkpoint(path, state)
 
     @classmethod
     def from_checkpoint(cls, grid, path):
         """Continue a run saved by :meth:`save_checkpoint` on ``grid``.
 
-        ``grid`` must have the shape and spacing of the original one and a
-        ``topographic__elevation`` field; the lava fields (and, with
+        ``grid`` must have the shape, spacing and origin of the original one
+        and a ``topographic__elevation`` field; the lava fields (and, with
         ``update_topography``, the elevation) are restored from the file.
         A run continued this way gives the same results, bit for bit, as
-        one never interrupted.
+        one never interrupted. A file that is not such a checkpoint, is
+        corrupt, or was made on another grid raises ValueError naming it.
         """
-        with open(path, "rb") as stream:
-            state = pickle.load(stream)
-        if not isinstance(state, dict) or state.get("version") != cls.CHECKPOINT_VERSION:
-            raise ValueError(f"path {os.fspath(path)!r} is not a LavaFlow checkpoint "
-                             f"of version {cls.CHECKPOINT_VERSION}")
-        if tuple(grid.shape) != state["grid_shape"]:
-            raise ValueError(f"grid has shape {tuple(grid.shape)}, the checkpoint "
-                             f"{state['grid_shape']}")
-        if state["settings"]["update_topography"]:
+        from ..io.checkpoint import read_checkpoint
+
+        name = os.fspath(path)
+        state = read_checkpoint(path)
+        if not isinstance(state, dict) or state.get("layout") != cls.CHECKPOINT_VERSION:
+            raise ValueError(f"{name!r} is not a LavaFlow checkpoint of layout "
+                             f"{cls.CHECKPOINT_VERSION} (got {state.get('layout') if isinstance(state, dict) else type(state).__name__!r})")
+        saved = state["grid"]
+        here = {"shape": list(grid.shape), "spacing": [grid.dy, grid.dx],
+                "origin": [float(grid.y_of_node[0]), float(grid.x_of_node[0])]}
+        for key in ("shape", "spacing", "origin"):
+            if list(saved[key]) != here[key]:
+                raise ValueError(f"{name!r} was made on a grid of {key} {list(saved[key])}; "
+                                 f"this grid has {key} {here[key]}")
+        settings = cls._settings_from_spec(state["settings"])
+        if settings["update_topography"]:
             grid.at_node["topographic__elevation"][:] = (
                 state["fields"]["topographic__elevation"] - state["deposited"])
-        lava = cls(grid, **state["settings"])
-        name, reason = state["method"]
-        if name != "auto":
-            lava._method = lava._build(name)
-        lava._method_name, lava._method_reason = name, reason
-        lava._method.restore(state["method_state"])
-        for name, values in state["fields"].items():
-            grid.at_node[name][:] = values
-        lava._deposited = state["deposited"].copy()
+        lava = cls(grid, **settings)
+        method, reason = state["method"]
+        if method != "auto":
+            lava._method = lava._build(method)
+        lava._method_name, lava._method_reason = method, reason
+        try:
+            lava._method.restore(state["method_state"])
+        except (KeyError, ValueError, TypeError) as error:
+            raise ValueError(f"{name!r}: the saved state does not fit this run ({error})") \
+                from None
+        for field, values in state["fields"].items():
+            grid.at_node[field][:] = values
+        lava._deposited = np.array(state["deposited"])
         return lava
 
     # ----------------------------------------------------------- properties

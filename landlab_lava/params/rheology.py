@@ -112,6 +112,13 @@ class Rheology:
     def _params(self):
         return {}
 
+    #: The law's name in :func:`rheology_from_spec`.
+    law = None
+
+    def spec(self):
+        """The law as plain data: ``rheology_from_spec(law.spec())`` rebuilds it."""
+        return {"law": self.law, **self._params(), "max_viscosity": self.max_viscosity}
+
     def __repr__(self):
         params = dict(self._params())
         params["max_viscosity"] = self.max_viscosity
@@ -137,6 +144,8 @@ class Newtonian(Rheology):
     >>> rh
     Newtonian(viscosity=10000.0, max_viscosity=100000000.0)
     """
+
+    law = "newtonian"
 
     def __init__(self, viscosity=1e4, max_viscosity=1e8):
         super().__init__(max_viscosity)
@@ -174,6 +183,8 @@ class VFT(Rheology):
     >>> rh.viscosity([300.0])    # below C = 595.5 K: the cap
     array([1.e+08])
     """
+
+    law = "vft"
 
     def __init__(self, A, B, C, max_viscosity=1e8):
         super().__init__(max_viscosity)
@@ -223,6 +234,8 @@ class Dragoni(Rheology):
     >>> print(f"{rh.viscosity(1200.0):.3g} {rh.viscosity(1000.0):.3g}")
     30.7 9.15e+04
     """
+
+    law = "dragoni"
 
     def __init__(
         self,
@@ -345,6 +358,16 @@ class Bingham(Rheology):
         """
         return np.minimum(self._apparent(temperature, strain_rate), self.max_viscosity)[()]
 
+    law = "bingham"
+
+    def spec(self):
+        if callable(self._yield_strength):
+            raise ValueError("rheology.yield_strength is a Python function, which a "
+                             "checkpoint cannot hold: give a number (Pa)")
+        return {"law": "bingham", "base": self.base.spec(),
+                "yield_strength": self._yield_strength,
+                "regularisation": self.regularisation}
+
     def __repr__(self):
         return (
             f"Bingham(base={self.base!r}, yield_strength={self._yield_strength!r}, "
@@ -406,6 +429,8 @@ class Stora1999(Rheology):
     >>> print(f"{rh.viscosity(1200.0):.4g}")
     1250
     """
+
+    law = "stora1999"
 
     kind = "relaxation"
 

@@ -94,6 +94,19 @@ class Thermal:
                                  f"got surface_law={surface_law!r}")
         self.crust = crust
 
+    def spec(self):
+        """The parameters as plain data: ``Thermal.from_spec(spec)`` rebuilds them."""
+        out = dict(vars(self))
+        out["crust"] = None if self.crust is None else self.crust.spec()
+        return out
+
+    @classmethod
+    def from_spec(cls, spec):
+        """A :class:`Thermal` from :meth:`spec`."""
+        spec = dict(spec)
+        crust = spec.pop("crust", None)
+        return cls(**spec, crust=None if crust is None else Crust(**crust))
+
     def __repr__(self):
         fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items())
         return f"Thermal({fields})"
@@ -242,6 +255,11 @@ class Crust:
         return (thermal.conductivity, float(density) * thermal.heat_capacity,
                 thermal.emissivity, thermal.convection_coefficient,
                 thermal.air_temperature, self.base_temperature(thermal))
+
+    def spec(self):
+        """The parameters as plain data (``Crust(**spec)``)."""
+        return {"strength": self.strength, "temperature": self.temperature,
+                "regularisation": self.regularisation}
 
     def __repr__(self):
         return (f"Crust(strength={self.strength!r}, temperature={self.temperature!r}, "

@@ -2,7 +2,44 @@
 import math
 import numbers
 
+import numpy as np
+
 from .checks import check_number
+
+
+class PiecewiseRate:
+    """An effusion rate (m3/s) linear between ``points`` ``[(t, q), ...]``
+    and zero outside them: a hydrograph, as scene files and checkpoints
+    write it.
+
+    Examples
+    --------
+    >>> rate = PiecewiseRate([(0.0, 0.0), (10.0, 20.0), (100.0, 0.0)])
+    >>> rate(5.0), rate(10.0), rate(200.0)
+    (10.0, 20.0, 0.0)
+    """
+
+    def __init__(self, points):
+        try:
+            points = [(float(t), float(q)) for t, q in points]
+        except (TypeError, ValueError):
+            raise ValueError(f"effusion_rate must be a number or a list of [time, rate] "
+                             f"pairs, got {points!r}") from None
+        times = [t for t, _ in points]
+        if (len(points) < 2 or not all(math.isfinite(t) and math.isfinite(q) and q >= 0.0
+                                       for t, q in points)
+                or any(b <= a for a, b in zip(times, times[1:]))):
+            raise ValueError("effusion_rate pairs [time, rate] must be at least two, with "
+                             f"increasing finite times and finite rates >= 0 m3/s, got {points!r}")
+        self.points = points
+        self._t = np.array(times)
+        self._q = np.array([q for _, q in points])
+
+    def __call__(self, time):
+        return float(np.interp(time, self._t, self._q, left=0.0, right=0.0))
+
+    def __repr__(self):
+        return f"PiecewiseRate({self.points!r})"
 
 
 class Vent:
@@ -12,9 +49,10 @@ class Vent:
     ----------
     x, y : float
         Position of the vent centre (m), inside the grid on an open core node.
-    effusion_rate : float or callable
-        Lava volume flux (m3/s), a number ``>= 0`` or a function of time (s)
-        returning one.
+    effusion_rate : float, list of (t, q) or callable
+        Lava volume flux (m3/s): a number ``>= 0``, a hydrograph of
+        ``[time, rate]`` pairs (:class:`PiecewiseRate`), or a function of
+        time (s) returning one (a function cannot go into a checkpoint).
     temperature : float
         Eruption temperature (degC), above absolute zero.
     radius : float, optional
@@ -38,6 +76,8 @@ class Vent:
                  start=0.0, stop=math.inf):
         self.x = check_number("x", x, "m")
         self.y = check_number("y", y, "m")
+        if isinstance(effusion_rate, (list, tuple)):
+            effusion_rate = PiecewiseRate(effusion_rate)
         if callable(effusion_rate):
             self.effusion_rate = effusion_rate
         else:
@@ -79,3 +119,19 @@ class Vent:
         return (f"Vent(x={self.x}, y={self.y}, effusion_rate={self.effusion_rate!r}, "
                 f"temperature={self.temperature}, radius={self.radius}, "
                 f"start={self.start}, stop={self.stop})")
+
+    def spec(self, label="vent"):
+        """The vent as plain data (``Vent(**spec)`` rebuilds it); a function
+        of time other than a :class:`PiecewiseRate` has no plain form and
+        raises ValueError naming ``label``."""
+        rate = self.effusion_rate
+        if isinstance(rate, PiecewiseRate):
+            rate = [list(p) for p in rate.points]
+        elif callable(rate):
+            raise ValueError(
+                f"{label}.effusion_rate is a Python function, which a checkpoint cannot "
+                "hold (it loads nothing executable): give a number or a list of "
+                "[time, rate] pairs")
+        return {"x": self.x, "y": self.y, "effusion_rate": rate,
+                "temperature": self.temperature, "radius": self.radius,
+                "start": self.start, "stop": self.stop}

@@ -463,20 +463,8 @@ def _summit(grid):
     return float(grid.x_of_node[node]), float(grid.y_of_node[node])
 
 
-def _hydrograph(points):
-    """A piecewise-linear effusion rate through ``points`` (zero outside)."""
-    t = np.array([p[0] for p in points])
-    q = np.array([p[1] for p in points])
-
-    def effusion_rate(time):
-        return float(np.interp(time, t, q, left=0.0, right=0.0))
-
-    effusion_rate.points = [tuple(p) for p in points]
-    return effusion_rate
-
-
 def _load_vents(file, entries, grid, crater):
-    from ..params.vents import Vent
+    from ..params.vents import PiecewiseRate, Vent
 
     if not isinstance(entries, list):
         raise SceneError(f"{file}: vents must be an array of tables [[vents]], "
@@ -499,7 +487,7 @@ def _load_vents(file, entries, grid, crater):
             if any(b <= a for a, b in zip(times, times[1:])) or any(p[1] < 0 for p in points):
                 table.fail("effusion_rate", "pairs [time, rate] must have increasing times "
                            "and rates >= 0", rate)
-            kwargs["effusion_rate"] = _hydrograph(points)
+            kwargs["effusion_rate"] = PiecewiseRate(points)
         else:
             kwargs["effusion_rate"] = table.number("effusion_rate", low=0, inclusive=True)
         for key, low, inclusive in (("temperature", -273.15, False), ("radius", 0, False),

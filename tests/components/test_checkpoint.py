@@ -55,3 +55,45 @@ def test_checkpoint_file_is_checked(tmp_path):
     grid.add_zeros("topographic__elevation", at="node")
     with pytest.raises(ValueError, match="checkpoint"):
         LavaFlow.from_checkpoint(grid, path)
+
+
+def test_a_corrupt_checkpoint_names_the_file(tmp_path):
+    grid, lava = make_run()
+    lava.run_one_step(0.05)
+    path = tmp_path / "run.ckpt"
+    lava.save_checkpoint(path)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    bad = tmp_path / "flipped.ckpt"
+    bad.write_bytes(bytes(data))
+    fresh = RasterModelGrid((16, 24), xy_spacing=0.1)
+    fresh.add_field("topographic__elevation", 0.2 * (2.4 - fresh.x_of_node), at="node")
+    with pytest.raises(ValueError, match="flipped.ckpt"):
+        LavaFlow.from_checkpoint(fresh, bad)
+
+
+def test_a_checkpoint_on_another_grid_is_refused_up_front(tmp_path):
+    grid, lava = make_run()
+    path = tmp_path / "run.ckpt"
+    lava.save_checkpoint(path)
+    other = RasterModelGrid((16, 24), xy_spacing=0.2)  # same shape, other spacing
+    other.add_zeros("topographic__elevation", at="node")
+    with pytest.raises(ValueError, match=r"run\.ckpt.*spacing"):
+        LavaFlow.from_checkpoint(other, path)
+
+
+def test_a_function_effusion_rate_cannot_be_saved_but_pairs_can(tmp_path):
+    grid = RasterModelGrid((8, 8), xy_spacing=1.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, vents=[Vent(x=3.5, y=3.5, effusion_rate=lambda t: 1.0)],
+                    particle_spacing=0.5, thermal=False)
+    with pytest.raises(ValueError, match=r"vents\[0\]\.effusion_rate"):
+        lava.save_checkpoint(tmp_path / "f.ckpt")
+    assert not (tmp_path / "f.ckpt").exists()
+    lava = LavaFlow(grid, vents=[Vent(x=3.5, y=3.5, effusion_rate=[[0.0, 1.0], [5.0, 0.0]])],
+                    particle_spacing=0.5, thermal=False)
+    lava.run_one_step(1.0)
+    lava.save_checkpoint(tmp_path / "p.ckpt")
+    back = LavaFlow.from_checkpoint(grid, tmp_path / "p.ckpt")
+    assert back.stats["erupted_volume"] == lava.stats["erupted_volume"]
+    assert back._settings["vents"][0].rate(2.5) == 0.5
