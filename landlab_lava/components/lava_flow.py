@@ -326,6 +326,7 @@ class LavaFlow(Component):
         """
         temperature = check_number("temperature", temperature, "degC", low=-273.15,
                                    strict=True)
+        self._method.set_terrain(self._terrain_view())
         grid = self._grid
         xmin, xmax = grid.x_of_node[0] - 0.5 * grid.dx, grid.x_of_node[-1] + 0.5 * grid.dx
         ymin, ymax = grid.y_of_node[0] - 0.5 * grid.dy, grid.y_of_node[-1] + 0.5 * grid.dy
