@@ -221,3 +221,27 @@ def test_warmup_runs_each_method(monkeypatch, capsys):
                     ("implicit", False)]
     out = capsys.readouterr().out
     assert "kernels cached" in out and "warm-up took" in out
+
+
+def test_a_lonlat_geotiff_scene_is_reprojected_and_says_so(tmp_path):
+    from landlab_lava.io import ReprojectionWarning
+
+    n, step, lon0, lat0 = 20, 0.0002, 13.49, 37.76
+    path = tmp_path / "lonlat.tif"
+    with rasterio.open(path, "w", driver="GTiff", height=n, width=n, count=1,
+                       dtype="float32", crs="EPSG:4326", nodata=-9999.0,
+                       transform=Affine(step, 0, lon0, 0, -step, lat0)) as dst:
+        dst.write(np.full((n, n), 100.0, dtype=np.float32), 1)
+    lon, lat = lon0 + 0.5 * n * step, lat0 - 0.5 * n * step
+    text = (f'[dem]\npath = "lonlat.tif"\nresolution = 10.0\n[run]\nduration = 0.1\n'
+            f'[[vents]]\nx = {lon}\ny = {lat}\ncrs = "EPSG:4326"\neffusion_rate = 1.0\n')
+    scene = _scene(tmp_path, text)
+    with pytest.warns(ReprojectionWarning, match=r"s.toml: \[dem\] .*EPSG:32633"):
+        loaded = load_scene(scene)
+    grid = loaded["grid"]
+    assert grid.georef.epsg == 32633 and grid.dx == 10.0
+    vent = loaded["vents"][0]
+    assert (vent.x, vent.y) == pytest.approx(to_grid_xy(grid, lon, lat))
+    scene.write_text(text.replace("resolution = 10.0", 'geographic = "refuse"'))
+    with pytest.raises(SceneError, match="longitude and latitude"):
+        load_scene(scene)

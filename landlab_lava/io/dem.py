@@ -699,6 +699,14 @@ def _read_netcdf_any(path, variable):
             z = np.asarray(da.values, dtype=float)
         if y.size > 1 and y[1] < y[0]:
             y, z = y[::-1], z[::-1, :]
+        if x.size > 1 and x[1] < x[0]:
+            x, z = x[::-1], z[:, ::-1]
+        for name, c in ((xname, x), (yname, y)):
+            if c.size < 3:
+                raise ValueError(f"{path.name}: need at least 3 nodes along {name}")
+            step = np.diff(c)
+            if not np.allclose(step, step[0], rtol=1e-6, atol=0.0):
+                raise ValueError(f"{path.name}: coordinate {name} is not evenly spaced")
         dx, dy = float(x[1] - x[0]), float(y[1] - y[0])
         grid = RasterModelGrid(z.shape, xy_spacing=(dx, dy),
                                xy_of_lower_left=(float(x[0]), float(y[0])))
