@@ -89,8 +89,9 @@ RENDER_RESOLUTION = (1280, 720)
 #: Smallest and largest frame side of ``render --skin`` (pixels).
 RENDER_MIN_SIDE, RENDER_MAX_SIDE = 16, 8192
 # --- first contact -----------------------------------------------------------
-#: Rough wall time (s) of compiling the kernels on a cold numba cache, as
-#: measured for ``landlab-lava demo`` on a 2-core machine (README).
+#: Rough wall time (s) of compiling the kernels on a cold numba cache:
+#: ``landlab-lava demo --duration 5`` took 46 s of CPU cold against 2.3 s warm
+#: (87 s and 5.3 s of wall time on a shared 2-core machine at load 6; README).
 COLD_COMPILE_SECONDS = 60
 #: The tiny runs of ``warmup``: (method, thermal) pairs.
 WARMUP_RUNS = (("wcsph", "crust"), ("wcsph", False), ("implicit", "crust"),
