@@ -213,3 +213,15 @@ def test_to_grid_xy_and_the_georef_checks(tmp_path):
     with pytest.raises(ValueError, match="transform"):
         GeoReference("EPSG:32633", (1.0, 0.0))
     assert set_georef(other, None) is None and get_georef(other) is None
+
+
+def test_a_dem_in_feet_is_reprojected_never_read_as_metres(tmp_path):
+    # California zone 5 (US survey feet), 100 ft pixels
+    path = write_tif(tmp_path / "feet.tif", np.full((8, 8), 300.0),
+                     Affine(100.0, 0, 6500000.0, 0, -100.0, 1900000.0), crs="EPSG:2229")
+    with pytest.warns(ReprojectionWarning, match="US survey foot"):
+        grid = read_dem(path)
+    assert grid.georef.pyproj_crs.axis_info[0].unit_name == "metre"
+    assert 25.0 < grid.dx < 35.0  # 100 ft is 30.5 m
+    with pytest.raises(ValueError, match="US survey foot"):
+        read_dem(path, geographic="refuse")

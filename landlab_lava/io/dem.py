@@ -122,8 +122,9 @@ def read_esri_ascii(path, nodata=None):
     grid = _read_esri_ascii_any(path, nodata)
     crs = _sidecar_crs(path)
     if _is_geographic(crs):
-        raise ValueError(_GEOGRAPHIC_REFUSED.format(name=path.name, crs=crs.name,
-                                                    where=f"{path.with_suffix('.prj').name} says"))
+        raise ValueError(_GEOGRAPHIC_REFUSED.format(
+            name=path.name, crs=crs.name, what=_not_metres(crs),
+            where=f"{path.with_suffix('.prj').name} says"))
     _attach(grid, crs, path)
     return grid
 
@@ -190,8 +191,10 @@ def read_netcdf_dem(path, variable=_FIELD):
         crs, degrees = _netcdf_crs(ds, variable if not landlab_file else f"at_node:{variable}")
     if degrees or _is_geographic(crs):
         name = crs.name if crs is not None else "degrees"
+        what = _not_metres(crs) or "longitude and latitude"
         raise ValueError(_GEOGRAPHIC_REFUSED.format(
-            name=path.name, crs=name, where="its grid mapping or coordinate units say"))
+            name=path.name, crs=name, what=what,
+            where="its grid mapping or coordinate units say"))
     if landlab_file:
         from landlab.io.netcdf import from_netcdf
 
@@ -372,9 +375,9 @@ def crop_grid(grid, window):
 
 # ------------------------------------------------------------------ CRS helpers
 _GEOGRAPHIC_REFUSED = (
-    "{name} is in longitude and latitude ({where} {crs}): its spacings are degrees, "
-    "not metres; read it with landlab_lava.io.read_dem(path), which reprojects it to "
-    "the UTM zone of its centre, or reproject it yourself (e.g. gdalwarp -t_srs EPSG:326NN)")
+    "{name} is in {what} ({where} {crs}): its spacings are not metres; read it with "
+    "landlab_lava.io.read_dem(path), which reprojects it to the UTM zone of its centre, "
+    "or reproject it yourself (e.g. gdalwarp -t_srs EPSG:326NN)")
 
 
 class ReprojectionWarning(UserWarning):
@@ -382,7 +385,30 @@ class ReprojectionWarning(UserWarning):
 
 
 def _is_geographic(crs):
-    return crs is not None and bool(crs.is_geographic)
+    """Whether a CRS's horizontal coordinates are not metres (lon/lat, feet, ...)."""
+    return _not_metres(crs) is not None
+
+
+def _not_metres(crs):
+    """What a CRS's horizontal coordinates are if not metres, else None.
+
+    Examples
+    --------
+    >>> from pyproj import CRS
+    >>> _not_metres(CRS.from_epsg(4326)), _not_metres(CRS.from_epsg(32633))
+    ('longitude and latitude', None)
+    >>> _not_metres(CRS.from_epsg(2227))  # California zone 3, US survey feet
+    'units of US survey foot'
+    """
+    if crs is None:
+        return None
+    if crs.is_geographic:
+        return "longitude and latitude"
+    for axis in crs.axis_info[:2]:
+        if not math.isclose(axis.unit_conversion_factor, 1.0, rel_tol=1e-12) or (
+                axis.unit_name not in ("metre", "meter", "m")):
+            return f"units of {axis.unit_name}"
+    return None
 
 
 def _sidecar_crs(path):
@@ -518,7 +544,7 @@ def _reproject(z, transform, crs, resolution, name):
               src_nodata=np.nan, dst_transform=dst_t, dst_crs=utm.to_wkt(),
               dst_nodata=np.nan, resampling=Resampling.bilinear)
     code = utm.to_authority()
-    note = (f"{name} is in longitude and latitude ({crs.name}); reprojected (bilinear) to "
+    note = (f"{name} is in {_not_metres(crs)} ({crs.name}); reprojected (bilinear) to "
             f"{code[0]}:{code[1]} ({utm.name}), the UTM zone of its centre "
             f"({lon:.4f} E, {lat:.4f} N), {resolution:g} m pixels, {height} x {width} nodes")
     return out, tuple(dst_t)[:6], utm, note
@@ -548,7 +574,8 @@ def read_dem(path, nodata=None, crs=None, geographic="reproject", resolution=Non
         ``"EPSG:32633"``); it is an error to give one that contradicts the
         file's.
     geographic : {"reproject", "refuse"}, optional
-        What to do with a DEM in longitude and latitude: reproject it
+        What to do with a DEM in longitude and latitude (or another CRS
+        whose coordinates are not metres, e.g. US survey feet): reproject it
         (bilinear) to the WGS 84 UTM zone of its centre, with a
         :class:`ReprojectionWarning` and ``grid.georef.note`` saying so
         (default), or raise a ValueError.
@@ -641,6 +668,7 @@ def read_dem(path, nodata=None, crs=None, geographic="reproject", resolution=Non
     if _is_geographic(crs):
         if geographic == "refuse":
             raise ValueError(_GEOGRAPHIC_REFUSED.format(name=path.name, crs=crs.name,
+                                                        what=_not_metres(crs),
                                                         where="its CRS is")
                              + "; or pass geographic='reproject'")
         z, transform, crs, note = _reproject(z, transform, crs, resolution, path.name)
