@@ -658,7 +658,8 @@ def read_dem(path, nodata=None, crs=None, geographic="reproject", resolution=Non
     else:
         z, transform, file_crs = _read_gdal(path, band, nodata)
         grid = None
-    if given is not None and file_crs is not None and not given.equals(file_crs):
+    if given is not None and file_crs is not None and not given.equals(
+            file_crs, ignore_axis_order=True):
         raise ValueError(f"crs: {path.name} declares {file_crs.name}, not {given.name}; "
                          "leave crs out to use the file's")
     crs = file_crs if file_crs is not None else given
