@@ -94,6 +94,7 @@ def test_bad_arguments_and_files(tmp_path):
         read_dem(path, band=2)
     with pytest.raises(ValueError, match="crs: .*declares"):
         read_dem(path, crs="EPSG:32634")
+    assert read_dem(path, crs="EPSG:32633").georef.epsg == 32633  # the file's own: fine
     with pytest.raises(FileNotFoundError):
         read_dem(tmp_path / "none.tif")
     (tmp_path / "junk.tif").write_text("not a raster")
