@@ -94,6 +94,7 @@ def test_bad_arguments_and_files(tmp_path):
         read_dem(path, band=2)
     with pytest.raises(ValueError, match="crs: .*declares"):
         read_dem(path, crs="EPSG:32634")
+    assert read_dem(path, crs="EPSG:32633").georef.epsg == 32633  # the file's own: fine
     with pytest.raises(FileNotFoundError):
         read_dem(tmp_path / "none.tif")
     (tmp_path / "junk.tif").write_text("not a raster")
@@ -213,3 +214,15 @@ def test_to_grid_xy_and_the_georef_checks(tmp_path):
     with pytest.raises(ValueError, match="transform"):
         GeoReference("EPSG:32633", (1.0, 0.0))
     assert set_georef(other, None) is None and get_georef(other) is None
+
+
+def test_a_dem_in_feet_is_reprojected_never_read_as_metres(tmp_path):
+    # California zone 5 (US survey feet), 100 ft pixels
+    path = write_tif(tmp_path / "feet.tif", np.full((8, 8), 300.0),
+                     Affine(100.0, 0, 6500000.0, 0, -100.0, 1900000.0), crs="EPSG:2229")
+    with pytest.warns(ReprojectionWarning, match="US survey foot"):
+        grid = read_dem(path)
+    assert grid.georef.pyproj_crs.axis_info[0].unit_name == "metre"
+    assert 25.0 < grid.dx < 35.0  # 100 ft is 30.5 m
+    with pytest.raises(ValueError, match="US survey foot"):
+        read_dem(path, geographic="refuse")
