@@ -176,6 +176,35 @@ def link_mobility(act, n, thickness, viscosity, yield_strength, wet, kind, eta, 
 
 
 @njit(cache=True)
+def link_excess_stress(act, n, thickness, yield_strength, wet, kind, eta, sx, sy, nx, ny,
+                       rho_g, ex_out, ey_out):
+    """Driving stress beyond the yield strength at the links (Pa),
+    ``rho g h |grad eta| - tau_y`` with ``h, tau_y`` at the link as in
+    :func:`link_mobility` (negative where the yield strength holds); zero on
+    absent links, links touching a wall and links with no wet upstream end."""
+    for k in range(n):
+        i = act[k]
+        r = i // nx
+        c = i - r * nx
+        e = 0.0
+        j = i + 1
+        if c < nx - 1 and kind[i] != WALL and kind[j] != WALL:
+            h, _, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
+                                     eta[j], 1.0, 1.0, yield_strength[i], yield_strength[j])
+            if h > 0.0:
+                e = rho_g * h * sx[i] - tau
+        ex_out[i] = e
+        e = 0.0
+        j = i + nx
+        if r < ny - 1 and kind[i] != WALL and kind[j] != WALL:
+            h, _, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
+                                     eta[j], 1.0, 1.0, yield_strength[i], yield_strength[j])
+            if h > 0.0:
+                e = rho_g * h * sy[i] - tau
+        ey_out[i] = e
+
+
+@njit(cache=True)
 def link_speed(act, n, thickness, wet, eta, mx, my, nx, ny, dx, dy, out):
     """Depth-averaged speed along each link (m/s), ``u = M |d eta / ds| /
     h_link`` with ``h_link`` as in :func:`link_mobility`; ``out[i]`` is the

@@ -168,6 +168,12 @@ class SheetMethod(LavaMethod):
     initial_step : float, optional
         First step with lava (s, > 0), default 1; steps grow by at most
         ``growth`` (> 1, default 1.5) a step.
+    yield_change : float, optional
+        With a yield strength: the largest fraction, in (0, 1], of a flowing
+        link's excess stress ``rho g h |grad eta| - tau_y`` that a step may
+        remove (default 0.5), so that a plug comes to rest at its yield
+        strength rather than past it (the mobility is lagged); the next
+        step is scaled on the fraction the last one removed.
     tolerance : float, optional
         Relative residual of the conjugate gradients, in (0, 1e-2]; default
         1e-10.
@@ -204,8 +210,8 @@ class SheetMethod(LavaMethod):
 
     def __init__(self, terrain, vents, density, rheology, thermal, gravity, *, grid=None,
                  fixed_step=None, arrival_thickness=None, wet_thickness=1e-3, courant=0.5,
-                 max_step=3600.0, initial_step=1.0, growth=1.5, tolerance=1e-10,
-                 max_iterations=2000):
+                 max_step=3600.0, initial_step=1.0, growth=1.5,
+                 yield_change=0.5, tolerance=1e-10, max_iterations=2000):
         if not isinstance(terrain, TerrainView):
             raise ValueError(f"terrain must be a TerrainView, got {type(terrain).__name__}")
         self.density = _option("density", density, 0.0, unit=" kg/m3")
@@ -225,6 +231,7 @@ class SheetMethod(LavaMethod):
             raise ValueError(f"max_iterations must be an integer in [1, inf), "
                              f"got {max_iterations!r}")
         self.max_iterations = int(max_iterations)
+        self.yield_change = _option("yield_change", yield_change, 0.0, 1.0)
         if not hasattr(rheology, "viscosity") or not hasattr(rheology, "yield_strength"):
             raise ValueError(f"rheology must be a Rheology, got {rheology!r}")
         if getattr(rheology, "kind", "viscous") != "viscous" and getattr(
@@ -266,6 +273,7 @@ class SheetMethod(LavaMethod):
         self._time = 0.0
         self._steps = 0
         self._dt_prev = 0.0
+        self._change_prev = 0.0
         self._dt_min = math.inf
         self._dt_last = 0.0
         self._dt_limit = ""
@@ -281,6 +289,10 @@ class SheetMethod(LavaMethod):
         self._my = np.zeros(n)
         self._sx = np.zeros(n)
         self._sy = np.zeros(n)
+        self._ex = np.zeros(n)
+        self._ey = np.zeros(n)
+        self._ex1 = np.zeros(n)
+        self._ey1 = np.zeros(n)
         self._qx = np.zeros(n)
         self._qy = np.zeros(n)
         self._lqx = np.zeros(n)
@@ -302,6 +314,7 @@ class SheetMethod(LavaMethod):
         self._dep_new = np.zeros(n)
         self._h_new = np.zeros(n)
         self._mobility_ready = False
+        self._reset_surface()
         self._vent_nodes = [self._disc_nodes(v.x, v.y, v.radius or 0.0, nearest=True)
                             for v in self.vents]
         for nodes in self._vent_nodes:
@@ -322,6 +335,11 @@ class SheetMethod(LavaMethod):
         self._fixed = (self._kind == K.OUTLET).astype(np.int64)
         self._status = np.asarray(terrain.status).ravel().astype(np.int64)
 
+    def _reset_surface(self):
+        """The ground under the lava and the free surface, everywhere."""
+        self._ground = self._z + self._deposit
+        self._eta = self._ground + self._h
+
     def set_terrain(self, terrain):
         """Take the grid's elevation (bare ground, without the deposit, which
         the method adds itself) and node status as they are now."""
@@ -339,6 +357,7 @@ class SheetMethod(LavaMethod):
             self._h[gone] = 0.0
             self._deposit[gone] = 0.0
             self._wet[gone] = 0
+        self._reset_surface()
         self._mobility_ready = False
 
     # ------------------------------------------------------------------ sources
@@ -459,15 +478,19 @@ class SheetMethod(LavaMethod):
                 tau = tau + self.crust.strength * np.minimum(dc, h) / h
             self._tau[wet_nodes] = tau
             has_tau = bool(np.any(tau > 0.0))
-        self._ground = self._z + self._deposit
-        eta = self._ground + self._h
-        self._eta = eta
+        self._has_tau = has_tau
+        eta = self._eta
+        eta[act] = self._ground[act] + self._h[act]
         if has_tau:
             K.link_slope(self._act, n, eta, self._kind, self.nx, self.ny, self.dx, self.dy,
                          self._sx, self._sy)
         K.link_mobility(self._act, n, self._h, self._mu, self._tau, self._wet, self._kind,
                         eta, self._sx, self._sy, self.nx, self.ny,
                         self.density * self.gravity, self._mx, self._my)
+        if has_tau:
+            K.link_excess_stress(self._act, n, self._h, self._tau, self._wet, self._kind, eta,
+                                 self._sx, self._sy, self.nx, self.ny,
+                                 self.density * self.gravity, self._ex, self._ey)
         self._rate = K.link_speed(self._act, n, self._h, self._wet, eta, self._mx, self._my,
                                   self.nx, self.ny, self.dx, self.dy, self._speed)
         self._mobility_ready = True
@@ -491,6 +514,8 @@ class SheetMethod(LavaMethod):
             candidates.append((self.initial_step, "initial"))
         if self._rate > 0.0:
             candidates.append((self.courant / (3.0 * self._rate), "courant"))
+        if self._change_prev > 0.0 and self._dt_prev > 0.0:
+            candidates.append((self._dt_prev / self._change_prev, "yield"))
         return min(candidates)
 
     def _safe_step(self):
@@ -536,12 +561,7 @@ class SheetMethod(LavaMethod):
         iters, residual = K.solve_cg(self._act, n, self._local, self._fixed, self._mx,
                                      self._my, self.nx, cx, cy, b, x, self.tolerance,
                                      self.max_iterations, work)
-        self._iterations = int(iters)
-        if not (residual <= self.tolerance) and not (residual <= 1e3 * self.tolerance):
-            raise LavaFlowInstabilityError(
-                "conjugate gradients", self._steps, self._time,
-                f"no convergence in {iters} iterations (relative residual {residual:.3g})",
-                safe_step=0.5 * dt)
+        self._check_cg(iters, residual, dt)
         eta_new = self._eta_new
         eta_new[act] = self._ground[act] + x
         K.link_flux(self._act, n, self._mx, self._my, eta_new, self.nx, self.ny, self.dx,
@@ -552,6 +572,7 @@ class SheetMethod(LavaMethod):
         K.transport(self._act, n, self._lqx, self._lqy, vol, tq, self.nx, dt,
                     self._vol_new, self._cont)
         v_new = np.maximum(self._vol_new[act], 0.0)
+        change = 0.0
         outlet = self._fixed[act] == 1
         lost = float(v_new[outlet].sum())
         v_new[outlet] = 0.0
@@ -609,11 +630,44 @@ class SheetMethod(LavaMethod):
             raise LavaFlowInstabilityError(
                 "non-finite state", self._steps, self._time,
                 "thickness or temperature became NaN or infinite", safe_step=0.5 * dt)
+        if self._has_tau:
+            change = max(change, self._yield_change(h_after, d_new))
         skin_out = np.where(h_after > 0.0, self._skin[act] if self.thermal is not None
                             else t_new, np.nan)
         return {"time": t0 + dt, "dt": dt, "h": h_after, "temp": t_new, "heat": e_new,
                 "deposit": d_new, "deposit_temp": td, "skin": skin_out,
-                "erupted": erupted, "lost": lost, "frozen": frozen}
+                "erupted": erupted, "lost": lost, "frozen": frozen, "change": change}
+
+    def _yield_change(self, h_after, d_new):
+        """How far the step took the excess stress of the flowing plastic
+        links toward (1) or past (> 1) the yield strength: ``max (e0 - e1) /
+        e0`` over the links with ``e0 > 0``."""
+        act = self._act[:self._n_act]
+        n = self._n_act
+        h1 = self._vol_new  # scratch, full size
+        h1[act] = h_after
+        eta1 = self._eta_new
+        eta1[act] = self._z[act] + d_new + h_after
+        K.link_slope(self._act, n, eta1, self._kind, self.nx, self.ny, self.dx, self.dy,
+                     self._sx, self._sy)
+        K.link_excess_stress(self._act, n, h1, self._tau, self._wet, self._kind, self._eta,
+                             self._sx, self._sy, self.nx, self.ny,
+                             self.density * self.gravity, self._ex1, self._ey1)
+        self._mobility_ready = False  # the slopes were overwritten
+        worst = 0.0
+        for e0, e1 in ((self._ex[act], self._ex1[act]), (self._ey[act], self._ey1[act])):
+            flowing = e0 > 0.0
+            if np.any(flowing):
+                worst = max(worst, float(np.max((e0[flowing] - e1[flowing]) / e0[flowing])))
+        return worst / self.yield_change
+
+    def _check_cg(self, iters, residual, dt):
+        self._iterations = int(iters)
+        if not (residual <= 1e3 * self.tolerance):
+            raise LavaFlowInstabilityError(
+                "conjugate gradients", self._steps, self._time,
+                f"no convergence in {iters} iterations (relative residual {residual:.3g})",
+                safe_step=0.5 * dt)
 
     def _apply(self, result):
         """Make a step's result the state at the last own step."""
@@ -623,6 +677,7 @@ class SheetMethod(LavaMethod):
         self._heat[act] = result["heat"]
         self._deposit[act] = result["deposit"]
         self._deposit_temp[act] = result["deposit_temp"]
+        self._ground[act] = self._z[act] + self._deposit[act]
         self._time = result["time"]
         self._erupted += result["erupted"]
         self._lost += result["lost"]
@@ -666,6 +721,7 @@ class SheetMethod(LavaMethod):
                 self._apply(result)
                 self._steps += 1
                 self._dt_prev = dt
+                self._change_prev = result["change"]
                 self._dt_last = dt
                 self._dt_min = min(self._dt_min, dt)
                 self._dt_limit = limit
@@ -678,6 +734,7 @@ class SheetMethod(LavaMethod):
                 if rest > 0.0:
                     self._prov = self._compute(rest)
                     self._prov["time"] = target
+                    self._mobility_ready = False
                 break
         self._wall_time += _time.perf_counter() - wall
 
@@ -814,7 +871,7 @@ class SheetMethod(LavaMethod):
     # -------------------------------------------------------------- checkpoint
     _ARRAYS = ("_h", "_temp", "_heat", "_deposit", "_deposit_temp", "_arrival", "_hmax",
                "_wet", "_act", "_in_act", "_local", "_z", "_kind", "_fixed", "_status")
-    _SCALARS = ("_n_act", "_time", "_steps", "_dt_prev", "_dt_min", "_dt_last", "_erupted",
+    _SCALARS = ("_n_act", "_time", "_steps", "_dt_prev", "_change_prev", "_dt_min", "_dt_last", "_erupted",
                 "_added", "_lost", "_frozen_nodes", "_wall_time", "_iterations")
 
     def checkpoint(self):
@@ -850,4 +907,5 @@ class SheetMethod(LavaMethod):
         self._my[:] = 0.0
         self._sx[:] = 0.0
         self._sy[:] = 0.0
+        self._reset_surface()
         self._mobility_ready = False
