@@ -174,6 +174,10 @@ class SheetMethod(LavaMethod):
         remove (default 0.5), so that a plug comes to rest at its yield
         strength rather than past it (the mobility is lagged); the next
         step is scaled on the fraction the last one removed.
+    max_cooling : float, optional
+        Largest cooling (K, > 0; default 20) of a step in the thick core of
+        the flow (the nodes at least half as thick as the thickest); the
+        thin margins cool implicitly and do not limit the step.
     tolerance : float, optional
         Relative residual of the conjugate gradients, in (0, 1e-2]; default
         1e-10.
@@ -211,7 +215,7 @@ class SheetMethod(LavaMethod):
     def __init__(self, terrain, vents, density, rheology, thermal, gravity, *, grid=None,
                  fixed_step=None, arrival_thickness=None, wet_thickness=1e-3, courant=0.5,
                  max_step=3600.0, initial_step=1.0, growth=1.5,
-                 yield_change=0.5, tolerance=1e-10, max_iterations=2000):
+                 yield_change=0.5, max_cooling=20.0, tolerance=1e-10, max_iterations=2000):
         if not isinstance(terrain, TerrainView):
             raise ValueError(f"terrain must be a TerrainView, got {type(terrain).__name__}")
         self.density = _option("density", density, 0.0, unit=" kg/m3")
@@ -232,6 +236,7 @@ class SheetMethod(LavaMethod):
                              f"got {max_iterations!r}")
         self.max_iterations = int(max_iterations)
         self.yield_change = _option("yield_change", yield_change, 0.0, 1.0)
+        self.max_cooling = _option("max_cooling", max_cooling, 0.0, unit=" K")
         if not hasattr(rheology, "viscosity") or not hasattr(rheology, "yield_strength"):
             raise ValueError(f"rheology must be a Rheology, got {rheology!r}")
         if getattr(rheology, "kind", "viscous") != "viscous" and getattr(
@@ -478,6 +483,13 @@ class SheetMethod(LavaMethod):
                 tau = tau + self.crust.strength * np.minimum(dc, h) / h
             self._tau[wet_nodes] = tau
             has_tau = bool(np.any(tau > 0.0))
+            mu = self._mu[wet_nodes]
+            if not (np.all(np.isfinite(mu) & (mu > 0.0)) and np.all(np.isfinite(tau))):
+                raise LavaFlowInstabilityError(
+                    "non-finite rheology", self._steps, self._time,
+                    "the rheology gave a viscosity or yield strength that is not a finite "
+                    "positive number")
+        self._cool_rate = self._cooling_rate(wet_nodes)
         self._has_tau = has_tau
         eta = self._eta
         eta[act] = self._ground[act] + self._h[act]
@@ -494,6 +506,32 @@ class SheetMethod(LavaMethod):
         self._rate = K.link_speed(self._act, n, self._h, self._wet, eta, self._mx, self._my,
                                   self.nx, self.ny, self.dx, self.dy, self._speed)
         self._mobility_ready = True
+
+    def _cooling_rate(self, wet_nodes):
+        """Largest cooling rate (K/s) over the thick core of the flow (the wet
+        nodes at least half as thick as the thickest): the margins, thin
+        and fast-cooling, do not set the step (their cooling is implicit)."""
+        th = self.thermal
+        if th is None or wet_nodes.size == 0:
+            return 0.0
+        h = self._h[wet_nodes]
+        core = wet_nodes[h >= 0.5 * h.max()]
+        h = self._h[core]
+        t = self._temp[core]
+        if self.crust is not None:
+            ts = np.asarray(self.crust.skin(th, t, self._heat[core], self.density)[0])
+        else:
+            ts = t
+        if th.surface_law == "stora1999":
+            q = th.stora_coefficient * (ts - th.air_temperature)
+        else:
+            q = (th.emissivity * K.STEFAN_BOLTZMANN * ((ts + K.KELVIN) ** 4
+                                                      - (th.air_temperature + K.KELVIN) ** 4)
+                 + th.convection_coefficient * (ts - th.air_temperature))
+        if th.conductivity > 0.0 and th.ground_conductivity > 0.0:
+            q = q + (t - th.ground_temperature) / (0.5 * h / th.conductivity
+                                                   + 0.5 * h / th.ground_conductivity)
+        return float(np.max(np.abs(q) / (self.density * th.heat_capacity * h)))
 
     def _natural_step(self):
         """The own step from the state at the last own step, and its limit."""
@@ -514,6 +552,8 @@ class SheetMethod(LavaMethod):
             candidates.append((self.initial_step, "initial"))
         if self._rate > 0.0:
             candidates.append((self.courant / (3.0 * self._rate), "courant"))
+        if self._cool_rate > 0.0:
+            candidates.append((self.max_cooling / self._cool_rate, "cooling"))
         if self._change_prev > 0.0 and self._dt_prev > 0.0:
             candidates.append((self._dt_prev / self._change_prev, "yield"))
         return min(candidates)
