@@ -107,6 +107,11 @@ from .validity import MAX_ASPECT, MAX_REDUCED_REYNOLDS, MAX_SLOPE
 __all__ = ["SheetMethod"]
 
 _CHECKPOINT_VERSION = 1
+#: The excess stress of a link within this fraction of its yield strength
+#: is measured against that fraction (:meth:`SheetMethod._yield_change`).
+YIELD_FLOOR = 0.02
+#: A step shorter than this fraction of the time (and of 1 s) raises.
+MIN_STEP = 1e-12
 
 
 def _option(name, value, low, high=None, low_open=True, unit=""):
@@ -344,6 +349,8 @@ class SheetMethod(LavaMethod):
         """The ground under the lava and the free surface, everywhere."""
         self._ground = self._z + self._deposit
         self._eta = self._ground + self._h
+        # off the active nodes the new surface is the (unchanging) ground
+        self._eta_new = self._eta.copy()
 
     def set_terrain(self, terrain):
         """Take the grid's elevation (bare ground, without the deposit, which
@@ -671,7 +678,8 @@ class SheetMethod(LavaMethod):
                 "non-finite state", self._steps, self._time,
                 "thickness or temperature became NaN or infinite", safe_step=0.5 * dt)
         if self._has_tau:
-            change = max(change, self._yield_change(h_after, d_new))
+            # the flow's own change: before cooling could freeze a column
+            change = max(change, self._yield_change(h_new, self._deposit[act]))
         skin_out = np.where(h_after > 0.0, self._skin[act] if self.thermal is not None
                             else t_new, np.nan)
         return {"time": t0 + dt, "dt": dt, "h": h_after, "temp": t_new, "heat": e_new,
@@ -681,7 +689,8 @@ class SheetMethod(LavaMethod):
     def _yield_change(self, h_after, d_new):
         """How far the step took the excess stress of the flowing plastic
         links toward (1) or past (> 1) the yield strength: ``max (e0 - e1) /
-        e0`` over the links with ``e0 > 0``."""
+        max(e0, 0.02 tau_y)`` over the links with ``e0 > 0``, over
+        ``yield_change``."""
         act = self._act[:self._n_act]
         n = self._n_act
         h1 = self._vol_new  # scratch, full size
@@ -695,10 +704,18 @@ class SheetMethod(LavaMethod):
                              self.density * self.gravity, self._ex1, self._ey1)
         self._mobility_ready = False  # the slopes were overwritten
         worst = 0.0
-        for e0, e1 in ((self._ex[act], self._ex1[act]), (self._ey[act], self._ey1[act])):
+        tau = self._tau
+        east = np.minimum(act + 1, self._n_nodes - 1)
+        north = np.minimum(act + self.nx, self._n_nodes - 1)
+        for e0, e1, j in ((self._ex[act], self._ex1[act], east),
+                          (self._ey[act], self._ey1[act], north)):
             flowing = e0 > 0.0
             if np.any(flowing):
-                worst = max(worst, float(np.max((e0[flowing] - e1[flowing]) / e0[flowing])))
+                # links within YIELD_FLOOR of their yield strength move by
+                # at most a fraction of it
+                scale = np.maximum(e0[flowing], YIELD_FLOOR * np.maximum(
+                    tau[act[flowing]], tau[j[flowing]]))
+                worst = max(worst, float(np.max((e0[flowing] - e1[flowing]) / scale)))
         return worst / self.yield_change
 
     def _check_cg(self, iters, residual, dt):
@@ -749,6 +766,10 @@ class SheetMethod(LavaMethod):
             if not self._mobility_ready:
                 self._prepare()
             dt, limit = self._natural_step()
+            if dt < MIN_STEP * max(1.0, abs(self._time)):
+                raise LavaFlowInstabilityError(
+                    "step collapse", self._steps, self._time,
+                    f"the {limit} condition asks for a step of {dt:.3g} s")
             if self.fixed_step is not None and self._rate > 0.0 and (
                     3.0 * self._rate * dt > 1.0):
                 raise LavaFlowInstabilityError(
