@@ -47,7 +47,8 @@ def flux_throughput(active, repeats):
     x = np.arange(n) * 10.0
     xx, yy = np.meshgrid(x, x)
     c = 10.0 * (n - 1) / 2
-    h = np.clip(5.0 - 1e-4 * ((xx - c) ** 2 + (yy - c) ** 2), 0.0, None)
+    radius = 10.0 * side / 2 * 1.1  # the disc of radius ~ side/2 nodes is wet
+    h = np.clip(5.0 * (1.0 - ((xx - c) ** 2 + (yy - c) ** 2) / radius**2), 0.0, None)
     h[:2, :] = h[-2:, :] = h[:, :2] = h[:, -2:] = 0.0
     sheet.add_thickness(h, 1100.0)
     sheet._prepare()

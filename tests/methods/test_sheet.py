@@ -727,3 +727,32 @@ def test_fixed_step_past_courant_and_non_finite_state_raise():
     with pytest.raises(LavaFlowInstabilityError):
         sheet.advance(10.0)
     assert np.array_equal(sheet.node_fields()["lava__thickness"], before)
+
+
+def test_an_empty_grid_constructs_and_idles():
+    """Landlab's own component test builds a 10 x 10 grid with no lava."""
+    sheet = SheetMethod(terrain(np.zeros((10, 10)), perimeter((10, 10), 1)), [], RHO,
+                        Newtonian(), Thermal(crust=True), G)
+    sheet.advance(7200.5)
+    s = sheet.stats()
+    assert s["time"] == 7200.5 and s["n_active"] == 0 and s["regime"] == "empty"
+    assert np.all(sheet.node_fields()["lava__thickness"] == 0.0)
+    other = SheetMethod(terrain(np.zeros((10, 10))), [], RHO, Newtonian(), None, G)
+    other.restore(sheet.checkpoint())
+    assert other.time == 7200.5
+
+
+def test_a_vent_that_starts_later_and_a_fissure():
+    """Nothing before the vent opens; a fissure (a line of vents) erupts the
+    sum of its vents' volumes, spread over the nodes within each radius."""
+    vents = [Vent(20.0 + 10.0 * k, 50.0, 1.0, 1150.0, radius=6.0, start=100.0, stop=400.0)
+             for k in range(4)]
+    sheet = SheetMethod(terrain(np.zeros((12, 12)), perimeter((12, 12), 4), (10.0, 10.0)),
+                        vents, RHO, Newtonian(1e5), None, G)
+    sheet.advance(99.0)
+    assert sheet.stats()["erupted_volume"] == 0.0
+    sheet.advance(401.0)
+    s = sheet.stats()
+    assert s["erupted_volume"] == pytest.approx(4 * 300.0, rel=1e-12)
+    assert sheet.node_fields()["lava__thickness"].sum() * 100.0 == pytest.approx(1200.0,
+                                                                                  rel=1e-12)

@@ -213,10 +213,8 @@ def link_speed(act, n, thickness, wet, eta, mx, my, nx, ny, dx, dy, out):
     rate = 0.0
     for k in range(n):
         i = act[k]
-        r = i // nx
-        c = i - r * nx
         u = 0.0
-        if mx[i] > 0.0 and c < nx - 1:
+        if mx[i] > 0.0:
             j = i + 1
             h, _, _ = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
                                    eta[j], 1.0, 1.0, 0.0, 0.0)
@@ -224,7 +222,7 @@ def link_speed(act, n, thickness, wet, eta, mx, my, nx, ny, dx, dy, out):
             u = ux
             if ux / dx > rate:
                 rate = ux / dx
-        if my[i] > 0.0 and r < ny - 1:
+        if my[i] > 0.0:
             j = i + nx
             h, _, _ = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
                                    eta[j], 1.0, 1.0, 0.0, 0.0)
@@ -395,19 +393,17 @@ def link_flux(act, n, mx, my, eta, nx, ny, dx, dy, qx_out, qy_out):
     """Volume flux through each link (m3/s, positive toward the east or
     north node), ``Q = -M (eta_j - eta_i) / ds * w`` with ``ds`` the link's
     length and ``w`` the width of the face it crosses (``dy`` for an
-    ``x``-link, ``dx`` for a ``y``-link); zero on absent links."""
+    ``x``-link, ``dx`` for a ``y``-link); zero where ``M = 0`` (absent
+    links included, as :func:`link_mobility` leaves them)."""
+    wx = dy / dx
+    wy = dx / dy
     for k in range(n):
         i = act[k]
-        r = i // nx
-        c = i - r * nx
-        q = 0.0
-        if c < nx - 1 and mx[i] > 0.0:
-            q = -mx[i] * (eta[i + 1] - eta[i]) / dx * dy
-        qx_out[i] = q
-        q = 0.0
-        if r < ny - 1 and my[i] > 0.0:
-            q = -my[i] * (eta[i + nx] - eta[i]) / dy * dx
-        qy_out[i] = q
+        # an absent link has zero mobility (link_mobility), so it is skipped
+        m = mx[i]
+        qx_out[i] = -m * (eta[i + 1] - eta[i]) * wx if m > 0.0 else 0.0
+        m = my[i]
+        qy_out[i] = -m * (eta[i + nx] - eta[i]) * wy if m > 0.0 else 0.0
 
 
 @njit(cache=True)
