@@ -78,15 +78,17 @@ def np_link_values(f, axis):
 
 
 def np_slope(f):
-    eta, kind = f["eta"], f["kind"]
+    eta, kind, wet = f["eta"], f["kind"], f["wet"] == 1
     wall = kind == K.WALL
     gx = np.where(wall[:, :-1] | wall[:, 1:], np.nan, np.diff(eta, axis=1) / DX)
     gy = np.where(wall[:-1, :] | wall[1:, :], np.nan, np.diff(eta, axis=0) / DY)
+    live_x = wet[:, :-1] | wet[:, 1:]
+    live_y = wet[:-1, :] | wet[1:, :]
     sx = np.zeros((NY, NX))
     sy = np.zeros((NY, NX))
     for r in range(NY):
         for c in range(NX - 1):
-            if np.isnan(gx[r, c]):
+            if np.isnan(gx[r, c]) or not live_x[r, c]:
                 continue
             tr = [gy[rr, cc] for rr in (r - 1, r) for cc in (c, c + 1) if 0 <= rr < NY - 1]
             tr = [v for v in tr if not np.isnan(v)]
@@ -94,7 +96,7 @@ def np_slope(f):
             sx[r, c] = math.hypot(gx[r, c], gt)
     for r in range(NY - 1):
         for c in range(NX):
-            if np.isnan(gy[r, c]):
+            if np.isnan(gy[r, c]) or not live_y[r, c]:
                 continue
             tr = [gx[rr, cc] for rr in (r, r + 1) for cc in (c - 1, c) if 0 <= cc < NX - 1]
             tr = [v for v in tr if not np.isnan(v)]
@@ -114,7 +116,8 @@ def run_link_kernels(f):
     n = NX * NY
     eta = f["eta"].ravel().copy()
     sx, sy = np.zeros(n), np.zeros(n)
-    K.link_slope(f["act"], f["act"].size, eta, f["kind"].ravel(), NX, NY, DX, DY, sx, sy)
+    K.link_slope(f["act"], f["act"].size, eta, f["kind"].ravel(), f["wet"].ravel(), NX, NY,
+                 DX, DY, sx, sy)
     mx, my = np.zeros(n), np.zeros(n)
     K.link_mobility(f["act"], f["act"].size, f["h"].ravel(), f["mu"].ravel(),
                     f["tau"].ravel(), f["wet"].ravel(), f["kind"].ravel(), eta, sx, sy, NX,
@@ -137,6 +140,8 @@ def test_link_slope_kernel(fields):
     np.testing.assert_allclose(sx[:, :-1], rx[:, :-1], rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(sy[:-1, :], ry[:-1, :], rtol=1e-13, atol=1e-15)
     assert np.all(sx[:, -1] == 0.0) and np.all(sy[-1, :] == 0.0)
+    assert np.any(rx > 0) and np.any((rx == 0) & ~np.isnan(np.pad(np.diff(fields["eta"],
+                                                                       axis=1), ((0, 0), (0, 1)))))
 
 
 def test_link_mobility_kernel(fields):

@@ -64,12 +64,13 @@ def _diff(eta, kind, a, b, inv):
 
 
 @njit(cache=True)
-def link_slope(act, n, eta, kind, nx, ny, dx, dy, sx_out, sy_out):
+def link_slope(act, n, eta, kind, wet, nx, ny, dx, dy, sx_out, sy_out):
     """Magnitude of the surface gradient at the links,
     ``|grad eta| = sqrt(g_par^2 + g_tr^2)``, with ``g_par`` the difference
     along the link and ``g_tr`` the mean of the (up to four) differences
     across it on the neighbouring links whose ends are not walls; zero on
-    absent links and links touching a wall."""
+    absent links, links touching a wall and links with no wet end (no lava
+    crosses them)."""
     ix = 1.0 / dx
     iy = 1.0 / dy
     for k in range(n):
@@ -78,7 +79,8 @@ def link_slope(act, n, eta, kind, nx, ny, dx, dy, sx_out, sy_out):
         c = i - r * nx
         # x-link i -> i + 1
         s = 0.0
-        if c < nx - 1 and kind[i] != WALL and kind[i + 1] != WALL:
+        if c < nx - 1 and (wet[i] == 1 or wet[i + 1] == 1) and kind[i] != WALL and (
+                kind[i + 1] != WALL):
             gp = (eta[i + 1] - eta[i]) * ix
             acc = 0.0
             cnt = 0.0
@@ -101,7 +103,8 @@ def link_slope(act, n, eta, kind, nx, ny, dx, dy, sx_out, sy_out):
         sx_out[i] = s
         # y-link i -> i + nx
         s = 0.0
-        if r < ny - 1 and kind[i] != WALL and kind[i + nx] != WALL:
+        if r < ny - 1 and (wet[i] == 1 or wet[i + nx] == 1) and kind[i] != WALL and (
+                kind[i + nx] != WALL):
             gp = (eta[i + nx] - eta[i]) * iy
             acc = 0.0
             cnt = 0.0

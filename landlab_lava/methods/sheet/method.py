@@ -501,7 +501,7 @@ class SheetMethod(LavaMethod):
         eta = self._eta
         eta[act] = self._ground[act] + self._h[act]
         if has_tau:
-            K.link_slope(self._act, n, eta, self._kind, self.nx, self.ny, self.dx, self.dy,
+            K.link_slope(self._act, n, eta, self._kind, self._wet, self.nx, self.ny, self.dx, self.dy,
                          self._sx, self._sy)
         K.link_mobility(self._act, n, self._h, self._mu, self._tau, self._wet, self._kind,
                         eta, self._sx, self._sy, self.nx, self.ny,
@@ -697,8 +697,8 @@ class SheetMethod(LavaMethod):
         h1[act] = h_after
         eta1 = self._eta_new
         eta1[act] = self._z[act] + d_new + h_after
-        K.link_slope(self._act, n, eta1, self._kind, self.nx, self.ny, self.dx, self.dy,
-                     self._sx, self._sy)
+        K.link_slope(self._act, n, eta1, self._kind, self._wet, self.nx, self.ny, self.dx,
+                     self.dy, self._sx, self._sy)
         K.link_excess_stress(self._act, n, h1, self._tau, self._wet, self._kind, self._eta,
                              self._sx, self._sy, self.nx, self.ny,
                              self.density * self.gravity, self._ex1, self._ey1)
