@@ -55,15 +55,29 @@ step.
 Why implicit: the explicit diffusion limit ``dt < dx^2 / (4 D)``, ``D = rho
 g h^3 / (3 mu)``, collapses for thick hot lava (``h = 10 m``, ``mu = 100 Pa
 s``, ``dx = 10 m``: 3 ms). The implicit step removes it; what remains is
-the Courant condition of the part of the flux the ground drives (explicit
-in the lagged step, a kinematic wave of speed ``3 u``, with ``u`` the
-depth-averaged speed) and, at a front, the fact that a front advances at
-most one node a step. The step is ``dt = courant * ds / (3 u_max)``, grown
-by at most ``growth`` a step, at most ``max_step``: where the surface slope
-is small against ``h / dx`` (spreading heaps, ponds, thick flows on gentle
-ground) that is many times the explicit limit
-(``benchmarks/charts/sheet_step.png``); on steep thin flows the two are
-close, and an explicit step would be as good.
+chosen by accuracy:
+
+- the Courant condition of the part of the flux the ground drives
+  (explicit in the lagged step, a kinematic wave of speed ``3 u``, with
+  ``u`` the depth-averaged speed): ``dt <= courant ds / (3 u_max)``; a front
+  moreover advances at most one node a step;
+- with heat, at most ``max_cooling`` (20 K) of cooling a step in the
+  flow's thick core (the thin margins cool implicitly);
+- with a yield strength, at most ``yield_change`` (half) of a flowing
+  link's excess stress removed a step: with a lagged mobility a plug
+  would otherwise come to rest well below its yield stress (a staircase,
+  and a heap 7 % too low);
+- growth by at most ``growth`` (1.5) a step, at most ``max_step``.
+
+``benchmarks/charts/sheet_step.png`` shows the step against the explicit
+limit ``1 / (2 M_max (1/dx^2 + 1/dy^2))``: a Huppert slump takes 555 steps
+where an explicit scheme needs 11,300 (median ratio 21); a 5-day eruption
+of 5e6 Pa s lava on a 50 m DEM 3,948 against 28,200 (ratio 7; through the
+middle of the run the Courant condition keeps the step near the explicit
+limit, and at the end ten times above it); a Bingham slump coming to rest
+takes smaller steps than the explicit limit (median 0.3): there the yield
+control, not stability, sets the step, and an explicit scheme would need
+the same control.
 
 Landing on the requested time: the method's own steps do not depend on how
 a run is cut into calls. ``advance`` takes its own steps while they end
@@ -212,7 +226,15 @@ class SheetMethod(LavaMethod):
 
     References
     ----------
-    See :mod:`landlab_lava.methods.sheet.method`.
+    Balmforth, N. J. & Craster, R. V. (1999). A consistent thin-layer theory
+    for Bingham plastics. J. Non-Newtonian Fluid Mech. 84, 65-81.
+
+    Costa, A. & Macedonio, G. (2005). Numerical simulation of lava flows
+    based on depth-averaged equations. Geophys. Res. Lett. 32, L05304.
+
+    Huppert, H. E. (1982). The propagation of two-dimensional and
+    axisymmetric viscous gravity currents over a rigid horizontal surface.
+    J. Fluid Mech. 121, 43-58.
     """
 
     name = "sheet"

@@ -89,6 +89,11 @@ def sheet_validity(thickness, length, viscosity, slope=0.0, speed=None, density=
     Traceback (most recent call last):
     ...
     ValueError: thickness must be a finite number > 0, got -1.0
+
+    References
+    ----------
+    Oron, A., Davis, S. H. & Bankoff, S. G. (1997). Long-scale evolution of
+    thin liquid films. Reviews of Modern Physics, 69, 931-980.
     """
     h = _positive("thickness", thickness)
     length = _positive("length", length)
