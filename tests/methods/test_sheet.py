@@ -116,13 +116,22 @@ def run_link_kernels(f):
     n = NX * NY
     eta = f["eta"].ravel().copy()
     sx, sy = np.zeros(n), np.zeros(n)
-    K.link_slope(f["act"], f["act"].size, eta, f["kind"].ravel(), f["wet"].ravel(), NX, NY,
-                 DX, DY, sx, sy)
+    links = K.link_bits(f["kind"].ravel(), NX, NY)
+    K.link_slope(f["act"], f["act"].size, eta, f["wet"].ravel(), links, NX, DX, DY, sx, sy)
     mx, my = np.zeros(n), np.zeros(n)
-    K.link_mobility(f["act"], f["act"].size, f["h"].ravel(), f["mu"].ravel(),
-                    f["tau"].ravel(), f["wet"].ravel(), f["kind"].ravel(), eta, sx, sy, NX,
-                    NY, RHO * G, mx, my)
+    K.link_mobility(f["act"], f["act"].size, f["h"].ravel(), 1.0 / f["mu"].ravel(),
+                    f["tau"].ravel(), f["wet"].ravel(), links, eta, sx, sy, NX, RHO * G,
+                    mx, my)
     return sx.reshape(NY, NX), sy.reshape(NY, NX), mx.reshape(NY, NX), my.reshape(NY, NX)
+
+
+def test_link_bits():
+    kind = np.zeros((3, 4), dtype=np.int64)
+    kind[1, 2] = K.WALL
+    bits = K.link_bits(kind.ravel(), 4, 3).reshape(3, 4)
+    assert bits[0, 0] == K.EAST | K.NORTH and bits[2, 3] == 0
+    assert bits[1, 1] == K.NORTH and bits[0, 2] == K.EAST  # walls cut links
+    assert bits[0, 3] == K.NORTH and bits[2, 0] == K.EAST
 
 
 def test_surface_elevation_kernel(fields):
@@ -165,8 +174,8 @@ def test_link_excess_stress_kernel(fields):
     ex, ey = np.zeros(n), np.zeros(n)
     K.link_excess_stress(fields["act"], fields["act"].size, fields["h"].ravel(),
                          fields["tau"].ravel(), fields["wet"].ravel(),
-                         fields["kind"].ravel(), fields["eta"].ravel(), sx.ravel(),
-                         sy.ravel(), NX, NY, RHO * G, ex, ey)
+                         K.link_bits(fields["kind"].ravel(), NX, NY), fields["eta"].ravel(),
+                         sx.ravel(), sy.ravel(), NX, RHO * G, ex, ey)
     for axis, s, e in ((1, sx[:, :-1], ex.reshape(NY, NX)[:, :-1]),
                        (0, sy[:-1, :], ey.reshape(NY, NX)[:-1, :])):
         h, _, tau, ok = np_link_values(fields, axis)

@@ -33,18 +33,33 @@ KELVIN = 273.15
 
 
 @njit(cache=True, inline="always")
-def _link_values(hi, hj, wi, wj, ei, ej, mi, mj, ti, tj):
-    """Thickness, viscosity and yield strength at a link: the mean
-    thickness, harmonic mean viscosity and mean yield strength where both
-    ends are wet, the upstream (higher surface) node's values where only
-    that one is wet, and zero thickness otherwise."""
+def _link_values(hi, hj, wi, wj, ei, ej, fi, fj, ti, tj):
+    """Thickness, fluidity (1 / viscosity) and yield strength at a link:
+    the mean thickness, mean fluidity (the harmonic mean viscosity) and
+    mean yield strength where both ends are wet, the upstream (higher
+    surface) node's values where only that one is wet, zero otherwise."""
     if wi == 1 and wj == 1:
-        return 0.5 * (hi + hj), 2.0 * mi * mj / (mi + mj), 0.5 * (ti + tj)
+        return 0.5 * (hi + hj), 0.5 * (fi + fj), 0.5 * (ti + tj)
     if wi == 1 and ei >= ej:
-        return hi, mi, ti
+        return hi, fi, ti
     if wj == 1 and ej >= ei:
-        return hj, mj, tj
-    return 0.0, 1.0, 0.0
+        return hj, fj, tj
+    return 0.0, 0.0, 0.0
+
+
+#: Bits of the ``links`` array: the node owns an east (x) link, a north (y)
+#: link (each present in the grid and touching no wall).
+EAST, NORTH = 1, 2
+
+
+def link_bits(kind, nx, ny):
+    """The ``links`` array of a grid's ``kind`` (NumPy, once per terrain)."""
+    k = kind.reshape(ny, nx)
+    bits = np.zeros((ny, nx), dtype=np.int64)
+    open_ = k != WALL
+    bits[:, :-1] |= np.where(open_[:, :-1] & open_[:, 1:], EAST, 0)
+    bits[:-1, :] |= np.where(open_[:-1, :] & open_[1:, :], NORTH, 0)
+    return bits.ravel()
 
 
 @njit(cache=True)
@@ -55,94 +70,84 @@ def surface_elevation(act, n, ground, thickness, out):
         out[i] = ground[i] + thickness[i]
 
 
-@njit(cache=True, inline="always")
-def _diff(eta, kind, a, b, inv):
-    """``(eta[b] - eta[a]) * inv`` and 1, or 0 and 0 if either is a wall."""
-    if kind[a] == WALL or kind[b] == WALL:
-        return 0.0, 0.0
-    return (eta[b] - eta[a]) * inv, 1.0
-
-
 @njit(cache=True)
-def link_slope(act, n, eta, kind, wet, nx, ny, dx, dy, sx_out, sy_out):
+def link_slope(act, n, eta, wet, links, nx, dx, dy, sx_out, sy_out):
     """Magnitude of the surface gradient at the links,
     ``|grad eta| = sqrt(g_par^2 + g_tr^2)``, with ``g_par`` the difference
     along the link and ``g_tr`` the mean of the (up to four) differences
-    across it on the neighbouring links whose ends are not walls; zero on
-    absent links, links touching a wall and links with no wet end (no lava
-    crosses them)."""
+    across it on the neighbouring links that exist and touch no wall; zero
+    on absent links, links touching a wall and links with no wet end (no
+    lava crosses them). ``links``: the :data:`EAST` / :data:`NORTH` bits of
+    :func:`link_bits`."""
     ix = 1.0 / dx
     iy = 1.0 / dy
     for k in range(n):
         i = act[k]
-        r = i // nx
-        c = i - r * nx
-        # x-link i -> i + 1
+        b = links[i]
+        # x-link i -> i + 1, across it the y-links of i, i + 1 and of the
+        # nodes below them
         s = 0.0
-        if c < nx - 1 and (wet[i] == 1 or wet[i + 1] == 1) and kind[i] != WALL and (
-                kind[i + 1] != WALL):
+        if (b & EAST) and (wet[i] == 1 or wet[i + 1] == 1):
             gp = (eta[i + 1] - eta[i]) * ix
             acc = 0.0
-            cnt = 0.0
-            if r < ny - 1:
-                g, w = _diff(eta, kind, i, i + nx, iy)
-                acc += g
-                cnt += w
-                g, w = _diff(eta, kind, i + 1, i + 1 + nx, iy)
-                acc += g
-                cnt += w
-            if r > 0:
-                g, w = _diff(eta, kind, i - nx, i, iy)
-                acc += g
-                cnt += w
-                g, w = _diff(eta, kind, i + 1 - nx, i + 1, iy)
-                acc += g
-                cnt += w
-            gt = acc / cnt if cnt > 0.0 else 0.0
+            cnt = 0
+            if b & NORTH:
+                acc += eta[i + nx] - eta[i]
+                cnt += 1
+            if links[i + 1] & NORTH:
+                acc += eta[i + 1 + nx] - eta[i + 1]
+                cnt += 1
+            if i >= nx:
+                if links[i - nx] & NORTH:
+                    acc += eta[i] - eta[i - nx]
+                    cnt += 1
+                if links[i + 1 - nx] & NORTH:
+                    acc += eta[i + 1] - eta[i + 1 - nx]
+                    cnt += 1
+            gt = acc * iy / cnt if cnt > 0 else 0.0
             s = math.sqrt(gp * gp + gt * gt)
         sx_out[i] = s
-        # y-link i -> i + nx
+        # y-link i -> i + nx, across it the x-links of i, i + nx and of the
+        # nodes to their west
         s = 0.0
-        if r < ny - 1 and (wet[i] == 1 or wet[i + nx] == 1) and kind[i] != WALL and (
-                kind[i + nx] != WALL):
+        if (b & NORTH) and (wet[i] == 1 or wet[i + nx] == 1):
             gp = (eta[i + nx] - eta[i]) * iy
             acc = 0.0
-            cnt = 0.0
-            if c < nx - 1:
-                g, w = _diff(eta, kind, i, i + 1, ix)
-                acc += g
-                cnt += w
-                g, w = _diff(eta, kind, i + nx, i + nx + 1, ix)
-                acc += g
-                cnt += w
-            if c > 0:
-                g, w = _diff(eta, kind, i - 1, i, ix)
-                acc += g
-                cnt += w
-                g, w = _diff(eta, kind, i + nx - 1, i + nx, ix)
-                acc += g
-                cnt += w
-            gt = acc / cnt if cnt > 0.0 else 0.0
+            cnt = 0
+            if b & EAST:
+                acc += eta[i + 1] - eta[i]
+                cnt += 1
+            if links[i + nx] & EAST:
+                acc += eta[i + nx + 1] - eta[i + nx]
+                cnt += 1
+            if i >= 1:
+                if links[i - 1] & EAST:
+                    acc += eta[i] - eta[i - 1]
+                    cnt += 1
+                if links[i + nx - 1] & EAST:
+                    acc += eta[i + nx] - eta[i + nx - 1]
+                    cnt += 1
+            gt = acc * ix / cnt if cnt > 0 else 0.0
             s = math.sqrt(gp * gp + gt * gt)
         sy_out[i] = s
 
 
 @njit(cache=True, inline="always")
-def _mobility(h, mu, tau, slope, rho_g):
+def _mobility(h, phi, tau, slope, rho_g6):
     if h <= 0.0:
         return 0.0
     if tau > 0.0:
-        if rho_g * h * slope <= tau:
+        if rho_g6 * 6.0 * h * slope <= tau:
             return 0.0
-        y = h - tau / (rho_g * slope)
+        y = h - tau / (rho_g6 * 6.0 * slope)
     else:
         y = h
-    return rho_g * y * y * (3.0 * h - y) / (6.0 * mu)
+    return rho_g6 * y * y * (3.0 * h - y) * phi
 
 
 @njit(cache=True)
-def link_mobility(act, n, thickness, viscosity, yield_strength, wet, kind, eta, sx, sy,
-                  nx, ny, rho_g, mx_out, my_out):
+def link_mobility(act, n, thickness, fluidity, yield_strength, wet, links, eta, sx, sy, nx,
+                  rho_g, mx_out, my_out):
     """Lubrication mobility of the links (m2/s per unit gradient, i.e. the
     volume flux per unit width is ``q = -M grad eta``), Bingham plug-flow
     form (Balmforth & Craster 1999)::
@@ -151,35 +156,36 @@ def link_mobility(act, n, thickness, viscosity, yield_strength, wet, kind, eta, 
 
     zero where ``Y <= 0`` (the driving stress ``rho g h |grad eta|`` is
     below the yield strength); ``M = rho g h^3 / (3 mu)`` for ``tau_y = 0``.
-    ``h, mu, tau_y`` at the link: the mean thickness, the harmonic mean
-    viscosity and the mean yield strength where both ends are wet, the
+    ``h, 1 / mu, tau_y`` at the link: the means (of the fluidity
+    ``1 / mu``: the harmonic mean viscosity) where both ends are wet, the
     upstream node's where only the upstream end is wet (upwinded mobility
     at a front), zero if neither is wet, on absent links and on links
-    touching a wall."""
+    touching a wall (``links``, :func:`link_bits`). ``fluidity`` is ``1 /
+    mu`` at the nodes."""
+    rho_g6 = rho_g / 6.0
     for k in range(n):
         i = act[k]
-        r = i // nx
-        c = i - r * nx
+        b = links[i]
         m = 0.0
-        j = i + 1
-        if c < nx - 1 and kind[i] != WALL and kind[j] != WALL:
-            h, mu, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
-                                      eta[j], viscosity[i], viscosity[j],
-                                      yield_strength[i], yield_strength[j])
-            m = _mobility(h, mu, tau, sx[i], rho_g)
+        if b & EAST:
+            j = i + 1
+            h, phi, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
+                                       eta[j], fluidity[i], fluidity[j], yield_strength[i],
+                                       yield_strength[j])
+            m = _mobility(h, phi, tau, sx[i], rho_g6)
         mx_out[i] = m
         m = 0.0
-        j = i + nx
-        if r < ny - 1 and kind[i] != WALL and kind[j] != WALL:
-            h, mu, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
-                                      eta[j], viscosity[i], viscosity[j],
-                                      yield_strength[i], yield_strength[j])
-            m = _mobility(h, mu, tau, sy[i], rho_g)
+        if b & NORTH:
+            j = i + nx
+            h, phi, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
+                                       eta[j], fluidity[i], fluidity[j], yield_strength[i],
+                                       yield_strength[j])
+            m = _mobility(h, phi, tau, sy[i], rho_g6)
         my_out[i] = m
 
 
 @njit(cache=True)
-def link_excess_stress(act, n, thickness, yield_strength, wet, kind, eta, sx, sy, nx, ny,
+def link_excess_stress(act, n, thickness, yield_strength, wet, links, eta, sx, sy, nx,
                        rho_g, ex_out, ey_out):
     """Driving stress beyond the yield strength at the links (Pa),
     ``rho g h |grad eta| - tau_y`` with ``h, tau_y`` at the link as in
@@ -187,19 +193,18 @@ def link_excess_stress(act, n, thickness, yield_strength, wet, kind, eta, sx, sy
     absent links, links touching a wall and links with no wet upstream end."""
     for k in range(n):
         i = act[k]
-        r = i // nx
-        c = i - r * nx
+        b = links[i]
         e = 0.0
-        j = i + 1
-        if c < nx - 1 and kind[i] != WALL and kind[j] != WALL:
+        if b & EAST:
+            j = i + 1
             h, _, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
                                      eta[j], 1.0, 1.0, yield_strength[i], yield_strength[j])
             if h > 0.0:
                 e = rho_g * h * sx[i] - tau
         ex_out[i] = e
         e = 0.0
-        j = i + nx
-        if r < ny - 1 and kind[i] != WALL and kind[j] != WALL:
+        if b & NORTH:
+            j = i + nx
             h, _, tau = _link_values(thickness[i], thickness[j], wet[i], wet[j], eta[i],
                                      eta[j], 1.0, 1.0, yield_strength[i], yield_strength[j])
             if h > 0.0:

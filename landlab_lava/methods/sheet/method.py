@@ -332,6 +332,7 @@ class SheetMethod(LavaMethod):
         self._eta_new = np.zeros(n)
         self._speed = np.zeros(n)
         self._mu = np.ones(n)
+        self._phi = np.ones(n)
         self._tau = np.zeros(n)
         self._fac = np.ones(n)
         self._vol = np.zeros(n)
@@ -365,6 +366,7 @@ class SheetMethod(LavaMethod):
             raise ValueError("terrain elevation must be finite on open nodes")
         self._kind = kind.astype(np.int64)
         self._fixed = (self._kind == K.OUTLET).astype(np.int64)
+        self._links = K.link_bits(self._kind, self.nx, self.ny)
         self._status = np.asarray(terrain.status).ravel().astype(np.int64)
 
     def _reset_surface(self):
@@ -504,6 +506,8 @@ class SheetMethod(LavaMethod):
         if wet_nodes.size:
             t = self._temp[wet_nodes]
             self._mu[wet_nodes] = self.rheology.viscosity(t)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                self._phi[wet_nodes] = 1.0 / self._mu[wet_nodes]
             tau = np.asarray(self.rheology.yield_strength(t), dtype=float)
             if self.crust is not None and self.crust.strength > 0.0:
                 _, _, dc = self.crust.skin(self.thermal, t, self._heat[wet_nodes],
@@ -523,15 +527,15 @@ class SheetMethod(LavaMethod):
         eta = self._eta
         eta[act] = self._ground[act] + self._h[act]
         if has_tau:
-            K.link_slope(self._act, n, eta, self._kind, self._wet, self.nx, self.ny, self.dx, self.dy,
+            K.link_slope(self._act, n, eta, self._wet, self._links, self.nx, self.dx, self.dy,
                          self._sx, self._sy)
-        K.link_mobility(self._act, n, self._h, self._mu, self._tau, self._wet, self._kind,
-                        eta, self._sx, self._sy, self.nx, self.ny,
-                        self.density * self.gravity, self._mx, self._my)
+        K.link_mobility(self._act, n, self._h, self._phi, self._tau, self._wet, self._links,
+                        eta, self._sx, self._sy, self.nx, self.density * self.gravity,
+                        self._mx, self._my)
         if has_tau:
-            K.link_excess_stress(self._act, n, self._h, self._tau, self._wet, self._kind, eta,
-                                 self._sx, self._sy, self.nx, self.ny,
-                                 self.density * self.gravity, self._ex, self._ey)
+            K.link_excess_stress(self._act, n, self._h, self._tau, self._wet, self._links, eta,
+                                 self._sx, self._sy, self.nx, self.density * self.gravity,
+                                 self._ex, self._ey)
         self._rate = K.link_speed(self._act, n, self._h, self._wet, eta, self._mx, self._my,
                                   self.nx, self.ny, self.dx, self.dy, self._speed)
         self._mobility_ready = True
@@ -719,11 +723,11 @@ class SheetMethod(LavaMethod):
         h1[act] = h_after
         eta1 = self._eta_new
         eta1[act] = self._z[act] + d_new + h_after
-        K.link_slope(self._act, n, eta1, self._kind, self._wet, self.nx, self.ny, self.dx,
-                     self.dy, self._sx, self._sy)
-        K.link_excess_stress(self._act, n, h1, self._tau, self._wet, self._kind, self._eta,
-                             self._sx, self._sy, self.nx, self.ny,
-                             self.density * self.gravity, self._ex1, self._ey1)
+        K.link_slope(self._act, n, eta1, self._wet, self._links, self.nx, self.dx, self.dy,
+                     self._sx, self._sy)
+        K.link_excess_stress(self._act, n, h1, self._tau, self._wet, self._links, self._eta,
+                             self._sx, self._sy, self.nx, self.density * self.gravity,
+                             self._ex1, self._ey1)
         self._mobility_ready = False  # the slopes were overwritten
         worst = 0.0
         tau = self._tau
@@ -953,7 +957,8 @@ class SheetMethod(LavaMethod):
 
     # -------------------------------------------------------------- checkpoint
     _ARRAYS = ("_h", "_temp", "_heat", "_deposit", "_deposit_temp", "_arrival", "_hmax",
-               "_wet", "_act", "_in_act", "_local", "_z", "_kind", "_fixed", "_status")
+               "_wet", "_act", "_in_act", "_local", "_z", "_kind", "_fixed", "_links",
+               "_status")
     _SCALARS = ("_n_act", "_time", "_steps", "_dt_prev", "_change_prev", "_dt_min", "_dt_last", "_erupted",
                 "_added", "_lost", "_frozen_nodes", "_wall_time", "_iterations")
 
