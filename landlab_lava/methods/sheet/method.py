@@ -509,11 +509,13 @@ class SheetMethod(LavaMethod):
             with np.errstate(divide="ignore", invalid="ignore"):
                 self._phi[wet_nodes] = 1.0 / self._mu[wet_nodes]
             tau = np.asarray(self.rheology.yield_strength(t), dtype=float)
-            if self.crust is not None and self.crust.strength > 0.0:
-                _, _, dc = self.crust.skin(self.thermal, t, self._heat[wet_nodes],
-                                           self.density)
-                h = self._h[wet_nodes]
-                tau = tau + self.crust.strength * np.minimum(dc, h) / h
+            skin = None
+            if self.crust is not None:
+                skin, _, dc = self.crust.skin(self.thermal, t, self._heat[wet_nodes],
+                                              self.density)
+                if self.crust.strength > 0.0:
+                    h = self._h[wet_nodes]
+                    tau = tau + self.crust.strength * np.minimum(dc, h) / h
             self._tau[wet_nodes] = tau
             has_tau = bool(np.any(tau > 0.0))
             mu = self._mu[wet_nodes]
@@ -522,7 +524,9 @@ class SheetMethod(LavaMethod):
                     "non-finite rheology", self._steps, self._time,
                     "the rheology gave a viscosity or yield strength that is not a finite "
                     "positive number")
-        self._cool_rate = self._cooling_rate(wet_nodes)
+            self._cool_rate = self._cooling_rate(wet_nodes, skin)
+        else:
+            self._cool_rate = 0.0
         self._has_tau = has_tau
         eta = self._eta
         eta[act] = self._ground[act] + self._h[act]
@@ -540,7 +544,7 @@ class SheetMethod(LavaMethod):
                                   self.nx, self.ny, self.dx, self.dy, self._speed)
         self._mobility_ready = True
 
-    def _cooling_rate(self, wet_nodes):
+    def _cooling_rate(self, wet_nodes, skin=None):
         """Largest cooling rate (K/s) over the thick core of the flow (the wet
         nodes at least half as thick as the thickest): the margins, thin
         and fast-cooling, do not set the step (their cooling is implicit)."""
@@ -548,13 +552,11 @@ class SheetMethod(LavaMethod):
         if th is None or wet_nodes.size == 0:
             return 0.0
         h = self._h[wet_nodes]
-        core = wet_nodes[h >= 0.5 * h.max()]
-        h = self._h[core]
+        thick = h >= 0.5 * h.max()
+        core = wet_nodes[thick]
+        h = h[thick]
         t = self._temp[core]
-        if self.crust is not None:
-            ts = np.asarray(self.crust.skin(th, t, self._heat[core], self.density)[0])
-        else:
-            ts = t
+        ts = t if skin is None else np.asarray(skin)[thick]
         if th.surface_law == "stora1999":
             q = th.stora_coefficient * (ts - th.air_temperature)
         else:
