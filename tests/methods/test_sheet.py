@@ -770,3 +770,15 @@ def test_a_vent_that_starts_later_and_a_fissure():
     assert s["erupted_volume"] == pytest.approx(4 * 300.0, rel=1e-12)
     assert sheet.node_fields()["lava__thickness"].sum() * 100.0 == pytest.approx(1200.0,
                                                                                   rel=1e-12)
+
+
+def test_new_columns_kernel():
+    act = np.arange(6, dtype=np.int64)
+    vol = np.array([4.0, -1e-18, 0.0, 2.0, 6.0, 1.0])
+    content = np.array([4400.0, 0.0, 0.0, 2300.0, 6600.0, 1100.0])
+    fixed = np.array([0, 0, 0, 0, 1, 0], dtype=np.int64)
+    h, c = np.full(6, -1.0), np.full(6, -1.0)
+    lost = K.new_columns(act, 6, vol, content, fixed, 2.0, h, c)
+    assert lost == 6.0
+    np.testing.assert_array_equal(h, np.where(fixed == 1, 0.0, np.maximum(vol, 0.0)) / 2.0)
+    np.testing.assert_array_equal(c, [1100.0, 0.0, 0.0, 1150.0, 0.0, 1100.0])

@@ -495,6 +495,26 @@ def transport(act, n, qx, qy, volume, quantity, nx, dt, volume_out, content_out)
         content_out[i] = e
 
 
+@njit(cache=True)
+def new_columns(act, n, volume, content, fixed, area, thickness_out, quantity_out):
+    """Thickness and carried quantity of the columns after transport:
+    ``h' = max(V', 0) / area`` and ``c' = (V c)' / V'`` (0 where ``V' <= 0``),
+    with the outlets emptied (``h' = 0``). Returns the volume the outlets
+    took (m3)."""
+    lost = 0.0
+    for k in range(n):
+        i = act[k]
+        v = volume[i]
+        if v < 0.0:
+            v = 0.0
+        if fixed[i] == 1:
+            lost += v
+            v = 0.0
+        thickness_out[i] = v / area
+        quantity_out[i] = content[i] / v if v > 0.0 else 0.0
+    return lost
+
+
 @njit(cache=True, inline="always")
 def _skin_flux(ts, emissivity, convection, air):
     tk = ts + KELVIN

@@ -646,23 +646,19 @@ class SheetMethod(LavaMethod):
                      self._lqy)
         K.transport(self._act, n, self._lqx, self._lqy, vol, tq, self.nx, dt,
                     self._vol_new, self._cont)
-        v_new = np.maximum(self._vol_new[act], 0.0)
         change = 0.0
-        outlet = self._fixed[act] == 1
-        lost = float(v_new[outlet].sum())
-        v_new[outlet] = 0.0
-        h_new = v_new / area
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t_new = np.where(v_new > 0.0, self._cont[act] / v_new, 0.0)
+        lost = K.new_columns(self._act, n, self._vol_new, self._cont, self._fixed, area,
+                             self._h_new, self._t_new)
+        h_new = self._h_new[act]
+        t_new = self._t_new[act]
         if self.crust is not None:
             K.transport(self._act, n, self._lqx, self._lqy, vol, eq, self.nx, dt,
                         self._vol_new, self._cont_e)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                e_new = np.where(v_new > 0.0, self._cont_e[act] / v_new, 0.0)
+            K.new_columns(self._act, n, self._vol_new, self._cont_e, self._fixed, area,
+                          self._dep_new, self._skin)  # scratch: e' in _skin
+            e_new = self._skin[act].copy()
         else:
             e_new = np.zeros(n)
-        self._h_new[act] = h_new
-        self._t_new[act] = t_new
         frozen = 0
         if self.thermal is not None:
             th = self.thermal
