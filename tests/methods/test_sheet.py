@@ -690,6 +690,17 @@ def test_fast_hot_lava_is_flagged_invalid():
     assert "Reynolds" in s["sheet_warning"]
 
 
+def test_invalid_sheet_raises_when_asked():
+    z = np.tile(-0.1 * np.arange(30) * 10.0, (12, 1))
+    sheet = SheetMethod(terrain(z, perimeter((12, 30), 1), (10.0, 10.0)), [], RHO,
+                        Newtonian(1.0), None, G, on_invalid="raise")
+    sheet.add_box(0.0, 60.0, 0.0, 120.0, 2.0, 1150.0)
+    with pytest.raises(LavaFlowInstabilityError, match="Reynolds"):
+        sheet.advance(2.0)
+    with pytest.raises(ValueError, match="on_invalid"):
+        SheetMethod(terrain(z), [], RHO, Newtonian(1.0), None, G, on_invalid="ignore")
+
+
 def test_sheet_validity():
     ok, reason = sheet_validity(thickness=10.0, length=5000.0, viscosity=5e6, slope=0.05)
     assert ok and "Re*" in reason

@@ -197,6 +197,12 @@ class SheetMethod(LavaMethod):
         Largest cooling (K, > 0; default 20) of a step in the thick core of
         the flow (the nodes at least half as thick as the thickest); the
         thin margins cool implicitly and do not limit the step.
+    on_invalid : {"warn", "raise"}, optional
+        Where lubrication stops being valid (:mod:`.validity`: reduced
+        Reynolds number, aspect ratio, ground slope under the lava):
+        ``"warn"`` (default) says so in ``stats()["sheet_valid"]`` and
+        ``["sheet_warning"]``; ``"raise"`` stops with
+        :class:`~landlab_lava.LavaFlowInstabilityError` before the step.
     tolerance : float, optional
         Relative residual of the conjugate gradients, in (0, 1e-2]; default
         1e-10.
@@ -242,7 +248,8 @@ class SheetMethod(LavaMethod):
     def __init__(self, terrain, vents, density, rheology, thermal, gravity, *, grid=None,
                  fixed_step=None, arrival_thickness=None, wet_thickness=1e-3, courant=0.5,
                  max_step=3600.0, initial_step=1.0, growth=1.5,
-                 yield_change=0.5, max_cooling=20.0, tolerance=1e-10, max_iterations=2000):
+                 yield_change=0.5, max_cooling=20.0, tolerance=1e-10, max_iterations=2000,
+                 on_invalid="warn"):
         if not isinstance(terrain, TerrainView):
             raise ValueError(f"terrain must be a TerrainView, got {type(terrain).__name__}")
         self.density = _option("density", density, 0.0, unit=" kg/m3")
@@ -264,6 +271,9 @@ class SheetMethod(LavaMethod):
         self.max_iterations = int(max_iterations)
         self.yield_change = _option("yield_change", yield_change, 0.0, 1.0)
         self.max_cooling = _option("max_cooling", max_cooling, 0.0, unit=" K")
+        if on_invalid not in ("warn", "raise"):
+            raise ValueError(f"on_invalid must be 'warn' or 'raise', got {on_invalid!r}")
+        self.on_invalid = on_invalid
         if not hasattr(rheology, "viscosity") or not hasattr(rheology, "yield_strength"):
             raise ValueError(f"rheology must be a Rheology, got {rheology!r}")
         if getattr(rheology, "kind", "viscous") != "viscous" and getattr(
@@ -790,6 +800,13 @@ class SheetMethod(LavaMethod):
             if not self._mobility_ready:
                 self._prepare()
             dt, limit = self._natural_step()
+            if self.on_invalid == "raise":
+                validity = self._validity()
+                if not validity["sheet_valid"]:
+                    raise LavaFlowInstabilityError(
+                        "sheet validity", self._steps, self._time,
+                        validity["sheet_warning"] + " (lubrication theory no longer holds; "
+                        "use an SPH method)")
             if dt < MIN_STEP * max(1.0, abs(self._time)):
                 raise LavaFlowInstabilityError(
                     "step collapse", self._steps, self._time,
