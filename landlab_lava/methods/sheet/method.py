@@ -192,7 +192,9 @@ class SheetMethod(LavaMethod):
         link's excess stress ``rho g h |grad eta| - tau_y`` that a step may
         remove (default 0.5), so that a plug comes to rest at its yield
         strength rather than past it (the mobility is lagged); the next
-        step is scaled on the fraction the last one removed.
+        step is the last one over ``c`` where the last removed the fraction
+        ``c * yield_change`` (``c <= 1``), over ``sqrt(c)`` where it removed
+        more (a milder cut: fewer steps lost to regrowth).
     max_cooling : float, optional
         Largest cooling (K, > 0; default 20) of a step in the thick core of
         the flow (the nodes at least half as thick as the thickest); the
@@ -600,7 +602,8 @@ class SheetMethod(LavaMethod):
         if self._cool_rate > 0.0:
             candidates.append((self.max_cooling / self._cool_rate, "cooling"))
         if self._change_prev > 0.0 and self._dt_prev > 0.0:
-            candidates.append((self._dt_prev / self._change_prev, "yield"))
+            candidates.append((self._dt_prev / math.sqrt(self._change_prev) if (
+                self._change_prev > 1.0) else self._dt_prev / self._change_prev, "yield"))
         return min(candidates)
 
     def _safe_step(self):
