@@ -75,7 +75,7 @@ where an explicit scheme needs 11,300 (median ratio 21); a 5-day eruption
 of 5e6 Pa s lava on a 50 m DEM 3,948 against 28,200 (ratio 7; through the
 middle of the run the Courant condition keeps the step near the explicit
 limit, and at the end ten times above it); a Bingham slump coming to rest
-takes smaller steps than the explicit limit (median 0.3): there the yield
+takes smaller steps than the explicit limit (median 0.4): there the yield
 control, not stability, sets the step, and an explicit scheme would need
 the same control.
 
