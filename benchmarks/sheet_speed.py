@@ -23,12 +23,11 @@ import time
 
 import numpy as np
 
-from landlab_lava import Thermal
+from landlab_lava import Thermal, Vent
 from landlab_lava.methods.base import TerrainView
 from landlab_lava.methods.sheet import SheetMethod
 from landlab_lava.methods.sheet import kernels as K
 from landlab_lava.rheology import Newtonian
-from landlab_lava.sph.sources import Vent
 
 RHO, G = 2500.0, 9.81
 

@@ -15,10 +15,10 @@ import os
 
 import numpy as np
 
+from landlab_lava import Vent
 from landlab_lava.methods.base import TerrainView
 from landlab_lava.methods.sheet import SheetMethod
 from landlab_lava.rheology import Bingham, Newtonian
-from landlab_lava.sph.sources import Vent
 
 RHO, G = 2500.0, 9.81
 HERE = os.path.dirname(os.path.abspath(__file__))

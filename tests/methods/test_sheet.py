@@ -7,12 +7,11 @@ import pytest
 from scipy import integrate, sparse
 from scipy.sparse.linalg import spsolve
 
-from landlab_lava import LavaFlowInstabilityError, Thermal
+from landlab_lava import LavaFlowInstabilityError, Thermal, Vent
 from landlab_lava.methods.base import NODE_FIELDS, STATS_KEYS, TerrainView
 from landlab_lava.methods.sheet import SheetMethod, sheet_validity
 from landlab_lava.methods.sheet import kernels as K
 from landlab_lava.rheology import Bingham, Newtonian
-from landlab_lava.sph.sources import Vent
 
 
 G = 9.81
@@ -247,11 +246,7 @@ def test_operator_kernels_match_scipy_and_cg_solves(fields):
     b = np.zeros(n)
     h, g = fields["h"].ravel(), fields["ground"].ravel()
     K.operator_rhs(act, n, fixed, h, g, mx.ravel(), my.ravel(), NX, cx, cy, b)
-    # b = h - dt div(M grad g): the operator applied to g, minus g, is dt div...
-    ga = g[act].copy()
-    ag = np.zeros(n)
-    gfull = np.where(fixed == 1, 0.0, g)
-    # reference: b_k = h_k - (A g - g)_k with the fixed neighbours' g kept
+    # reference: b_k = h_k - dt sum M (g_k - g_j) / ds^2, the fixed neighbours' g kept
     ref = np.zeros(n)
     for k, i in enumerate(act):
         if fixed[i]:
@@ -266,7 +261,6 @@ def test_operator_kernels_match_scipy_and_cg_solves(fields):
             acc += cy * my.ravel()[i - NX] * (g[i] - g[i - NX])
         ref[k] = h[i] - acc
     np.testing.assert_allclose(b, ref, rtol=1e-12, atol=1e-12)
-    del ga, ag, gfull
     sol = h[act].copy()
     work = np.empty((5, n))
     it, res = K.solve_cg(act, n, local, fixed, mx.ravel(), my.ravel(), NX, cx, cy, b, sol,

@@ -114,7 +114,7 @@ import time as _time
 import numpy as np
 
 from ...errors import LavaFlowInstabilityError
-from ..base import NODE_FIELDS, STATS_KEYS, LavaMethod, TerrainView
+from ..base import LavaMethod, TerrainView
 from . import kernels as K
 from .validity import MAX_ASPECT, MAX_REDUCED_REYNOLDS, MAX_SLOPE
 
@@ -977,8 +977,9 @@ class SheetMethod(LavaMethod):
     _ARRAYS = ("_h", "_temp", "_heat", "_deposit", "_deposit_temp", "_arrival", "_hmax",
                "_wet", "_act", "_in_act", "_local", "_z", "_kind", "_fixed", "_links",
                "_status")
-    _SCALARS = ("_n_act", "_time", "_steps", "_dt_prev", "_change_prev", "_dt_min", "_dt_last", "_erupted",
-                "_added", "_lost", "_frozen_nodes", "_wall_time", "_iterations")
+    _SCALARS = ("_n_act", "_time", "_steps", "_dt_prev", "_change_prev", "_dt_min",
+                "_dt_last", "_erupted", "_added", "_lost", "_frozen_nodes", "_wall_time",
+                "_iterations")
 
     def checkpoint(self):
         """The whole state: arrays, numbers and strings."""
