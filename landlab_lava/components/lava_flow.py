@@ -232,6 +232,11 @@ class LavaFlow(Component):
                 "e.g. grid.set_nodata_nodes_to_closed(z, nodata_value)")
         if not core.any():
             raise ValueError("grid has no core nodes: there is no ground for lava")
+        spacing_asked = particle_spacing
+        if method == "sheet" and particle_spacing is not None:
+            raise ValueError("particle_spacing must not be given with method='sheet': its "
+                             "resolution is the grid's (give method='wcsph' or 'implicit' "
+                             "for particles)")
         if particle_spacing is None:
             particle_spacing = min(grid.dx, grid.dy)
         particle_spacing = check_number("particle_spacing", particle_spacing, "m", low=0.0, strict=True)
@@ -272,7 +277,7 @@ class LavaFlow(Component):
             raise ValueError(f"update_topography must be True or False, got {update_topography!r}")
 
         self._settings = dict(
-            vents=vents, particle_spacing=particle_spacing, density=density,
+            vents=vents, particle_spacing=spacing_asked, density=density,
             rheology=rheology, thermal=thermal if thermal is not None else False,
             method=method, sound_speed=sound_speed, slip_length=slip_length,
             update_topography=update_topography, arrival_thickness=arrival_thickness,
@@ -283,17 +288,30 @@ class LavaFlow(Component):
                      "lava__arrival_time"):
             grid.at_node[name].fill(np.nan)
 
+        self._particle_spacing = particle_spacing
         self._update_topography = update_topography
         self._deposited = np.zeros(grid.number_of_nodes)
         self._method_name = method
         self._method_reason = f"{method}: asked for"
+        # the lava added before the first step, which "auto" hands on to the
+        # method it chooses
+        self._added = []
         # "auto" decides at the first step, when the lava is known
         self._method = self._build(method if method != "auto" else "wcsph")
-        if arrival_thickness is None:
-            arrival_thickness = 0.5 * particle_spacing**3 / max(
-                grid.dx * grid.dy, particle_spacing**2)
-        self._arrival_thickness = arrival_thickness
         self._update_fields()
+
+    @property
+    def _arrival_thickness(self):
+        """Thickness (m) that marks arrival: the user's, or the method's
+        default (half a particle's thickness on a node; the sheet's wet film)."""
+        asked = self._settings["arrival_thickness"]
+        if asked is not None:
+            return asked
+        if self._method.name == "sheet":
+            return self._method.arrival_thickness
+        s = self._particle_spacing
+        grid = self._grid
+        return 0.5 * s**3 / max(grid.dx * grid.dy, s**2)
 
     def _terrain_view(self):
         """The grid as a method sees it: the bare ground (without the deposit
@@ -308,11 +326,14 @@ class LavaFlow(Component):
 
     def _build(self, name):
         st = self._settings
-        return method_class(name)(
-            self._terrain_view(), st["vents"], st["density"], st["rheology"],
-            st["thermal"] or None, st["gravity"], spacing=st["particle_spacing"],
-            sound_speed=st["sound_speed"], slip_length=st["slip_length"],
-            fixed_step=st["fixed_step"])
+        common = (self._terrain_view(), st["vents"], st["density"], st["rheology"],
+                  st["thermal"] or None, st["gravity"])
+        if name == "sheet":
+            return method_class(name)(*common, grid=self._grid, fixed_step=st["fixed_step"],
+                                      arrival_thickness=st["arrival_thickness"])
+        return method_class(name)(*common, spacing=self._particle_spacing,
+                                  sound_speed=st["sound_speed"],
+                                  slip_length=st["slip_length"], fixed_step=st["fixed_step"])
 
     # ------------------------------------------------------------------ lava
     def add_lava(self, x=None, y=None, radius=None, height=None, box=None,
@@ -346,6 +367,8 @@ class LavaFlow(Component):
                                  f"([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
             height = check_number("box height", height, "m", low=0.0, strict=True)
             self._method.add_box(bx0, bx1, by0, by1, height, temperature)
+            if self._method.time == 0.0:
+                self._added.append(("box", (bx0, bx1, by0, by1, height, temperature)))
         else:
             if x is None or y is None or radius is None or height is None:
                 raise ValueError("add_lava needs x, y, radius and height, or box")
@@ -357,6 +380,8 @@ class LavaFlow(Component):
                 raise ValueError(f"the cylinder at ({x}, {y}) with radius {radius} m reaches "
                                  f"outside the grid ([{xmin}, {xmax}] x [{ymin}, {ymax}] m)")
             self._method.add_cylinder(x, y, radius, height, temperature)
+            if self._method.time == 0.0:
+                self._added.append(("cylinder", (x, y, radius, height, temperature)))
         self._update_fields()
 
     # ----------------------------------------------------------------- run
@@ -378,7 +403,10 @@ class LavaFlow(Component):
             return
         self._method.set_terrain(self._terrain_view())
         if self._method_name == "auto":
-            method, reason = auto.settle(self._method, self._settings["vents"], self._build)
+            method, reason = auto.settle(
+                self._method, self._settings["vents"], self._build, terrain=self._terrain_view(),
+                spacing_asked=self._settings["particle_spacing"] is not None, duration=dt,
+                added=self._added)
             if reason is not None:
                 self._method, self._method_name, self._method_reason = (
                     method, method.name, reason)
@@ -509,13 +537,13 @@ class LavaFlow(Component):
 
     @property
     def particle_spacing(self):
-        """Particle spacing (m)."""
-        return self._settings["particle_spacing"]
+        """Particle spacing (m) of the SPH methods (``None`` for the sheet)."""
+        return None if self._method.name == "sheet" else self._particle_spacing
 
     @property
     def sound_speed(self):
-        """Numerical speed of sound (m/s)."""
-        return self._method.sound_speed
+        """Numerical speed of sound (m/s) of the SPH methods (``None`` for the sheet)."""
+        return getattr(self._method, "sound_speed", None)
 
     @property
     def rheology(self):

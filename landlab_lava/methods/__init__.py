@@ -2,7 +2,7 @@
 each, all behind the interface of :mod:`.base`."""
 
 #: The methods ``method=`` takes, by name; "auto" chooses among them.
-METHODS = ("wcsph", "implicit", "auto")
+METHODS = ("wcsph", "implicit", "sheet", "auto")
 
 
 def method_class(name):
@@ -13,4 +13,7 @@ def method_class(name):
     if name == "implicit":
         from .implicit import Implicit
         return Implicit
+    if name == "sheet":
+        from .sheet import SheetMethod
+        return SheetMethod
     raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {name!r}")

@@ -52,16 +52,86 @@ def choose_method(spacing, sound_speed, gravity, thickness, viscosity_min,
     return method, reason
 
 
-def settle(method, vents, build):
-    """``(method, reason)`` for an SPH method that has its lava and vents:
-    the same object if the rule keeps it, else ``build(name)`` with the
-    state handed over; ``(method, None)`` while there is nothing to judge by
-    (no vents and no lava)."""
+def sheet_scale(terrain, vents, added, viscosity, density, gravity, duration):
+    """``(H, L, slope)``: the thickness, length and steepest ground slope of
+    the flow a scene makes, to judge the sheet method by.
+
+    ``H`` is the thickest lava added by hand, and for a vent of rate ``Q``
+    the thickness scale of a viscous current fed at a constant rate,
+    ``(3 mu Q / (rho g))^(1/4)`` (Huppert 1982); ``L`` the larger of the
+    grid spacing, the added lava's radius and the radius such a current
+    reaches in the first call, ``0.715 (g Q^3 t^4 / (3 nu))^(1/8)``; the
+    slope the steepest ground within ``L`` (and the vents' radii) of the
+    lava.
+    """
+    dy, dx = terrain.spacing
+    y0, x0 = terrain.origin
+    ny, nx = terrain.shape
+    xs = x0 + dx * np.arange(nx)
+    ys = y0 + dy * np.arange(ny)
+    nu = viscosity / density
+    thickness, length = 0.0, max(dx, dy)
+    centres = []
+    for kind, args in added:
+        if kind == "cylinder":
+            x, y, radius, height, _ = args
+        else:
+            x0b, x1b, y0b, y1b, height, _ = args
+            x, y, radius = 0.5 * (x0b + x1b), 0.5 * (y0b + y1b), 0.5 * max(x1b - x0b, y1b - y0b)
+        thickness = max(thickness, height)
+        length = max(length, radius)
+        centres.append((x, y, radius))
+    for vent in vents:
+        q = vent.rate(vent.start)
+        t = min(duration, vent.stop - vent.start)
+        if q > 0.0:
+            thickness = max(thickness, (3.0 * viscosity * q / (density * gravity)) ** 0.25)
+            length = max(length, 0.715 * (gravity * q**3 * t**4 / (3.0 * nu)) ** 0.125)
+        centres.append((vent.x, vent.y, vent.radius or 0.0))
+    z = np.asarray(terrain.elevation, dtype=float)
+    open_ = np.asarray(terrain.status) != 4
+    gy, gx = np.gradient(np.where(open_ & np.isfinite(z), z, np.nanmean(z[open_])), dy, dx)
+    steep = np.hypot(gx, gy)
+    slope = 0.0
+    for x, y, radius in centres:
+        near = (np.abs(xs - x)[None, :] <= length + radius) & (
+            np.abs(ys - y)[:, None] <= length + radius) & open_
+        if near.any():
+            slope = max(slope, float(steep[near].max()))
+    return thickness, length, slope
+
+
+def settle(method, vents, build, *, terrain=None, spacing_asked=True, duration=0.0,
+           added=()):
+    """``(method, reason)`` for a method built at the first step, holding its
+    lava and vents: the same object if the rule keeps it, else ``build(name)``
+    with the lava handed over (the particle methods' state by checkpoint,
+    the sheet's by adding the same lava again); ``(method, None)`` while
+    there is nothing to judge by (no vents and no lava)."""
     temperatures = [v.temperature for v in vents] + list(method.particles.temperature)
     if not temperatures:
         return method, None
     t = np.asarray(temperatures, dtype=float)
     material = method.material
+    if not spacing_asked and terrain is not None and not material.relaxation:
+        from .sheet import sheet_validity
+
+        fluid = float(np.min(material.rheology.viscosity(t)))
+        h, length, slope = sheet_scale(terrain, vents, added, fluid, method.rest_density,
+                                       method.gravity, duration)
+        ok, why = sheet_validity(h, length, fluid, slope=slope, density=method.rest_density,
+                                 gravity=method.gravity)
+        if ok:
+            chosen = build("sheet")
+            for kind, args in added:
+                (chosen.add_cylinder if kind == "cylinder" else chosen.add_box)(*args)
+            return chosen, (f"auto -> sheet: no particle size asked and the flow is a thin "
+                            f"viscous sheet (H = {h:.3g} m, L = {length:.3g} m, viscosity "
+                            f"{fluid:.3g} Pa s): {why}")
+        sheet_note = f"; not sheet: {why}"
+    else:
+        sheet_note = ("; not sheet: a particle size was asked" if spacing_asked
+                      else "")
     mu = material.rheology.viscosity(t)
     mu = np.broadcast_to(np.asarray(mu, dtype=float), t.shape)
     stiffest = float(mu.max())
@@ -76,4 +146,4 @@ def settle(method, vents, build):
         chosen = build(name)
         chosen.restore(method.checkpoint())
         method = chosen
-    return method, f"auto -> {reason}"
+    return method, f"auto -> {reason}{sheet_note}"

@@ -668,7 +668,7 @@ def test_contract_fields_and_stats():
     assert set(STATS_KEYS) <= set(s)
     assert s["n_particles"] == 0 and s["n_active"] > 0 and s["time"] == 60.0
     assert s["sheet_valid"] in (True, False) and isinstance(s["sheet_warning"], str)
-    assert sheet.particles().sizes.get("particle", 0) == 0
+    assert sheet.particles_dataset().sizes.get("particle", 0) == 0
     arrived = ~np.isnan(f["lava__arrival_time"])
     assert arrived.any() and np.all(f["lava__thickness"][arrived] > 0)
 

@@ -961,7 +961,7 @@ class SheetMethod(LavaMethod):
                 "aspect_ratio": aspect, "max_slope": slope, "sheet_valid": not warn,
                 "sheet_warning": "; ".join(warn), "regime": regime}
 
-    def particles(self):
+    def particles_dataset(self):
         """An empty :class:`xarray.Dataset` on dimension ``particle``."""
         import xarray as xr
 
