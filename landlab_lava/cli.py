@@ -536,8 +536,12 @@ class _Progress:
         elapsed = now - self.start
         steps = stats.get("steps", 0) - self.steps0
         rate = steps / elapsed if elapsed > 0 else 0.0
-        self.bar.set_postfix(particles=stats.get("n_particles", 0),
-                             steps_s=f"{rate:.0f}", refresh=False)
+        if stats.get("method") == "sheet":
+            self.bar.set_postfix(wet_nodes=stats.get("n_active", 0), steps_s=f"{rate:.0f}",
+                                 refresh=False)
+        else:
+            self.bar.set_postfix(particles=stats.get("n_particles", 0),
+                                 steps_s=f"{rate:.0f}", refresh=False)
         self.bar.update(min(simulated, self.bar.total) - self.bar.n)
 
     def close(self):
@@ -620,14 +624,19 @@ def run_scene(args, out=None):
     stats = lava.stats
     for path in written:
         print(f"wrote {path}", file=out)
-    particle_steps = _particle_steps(stats)
     solver_wall = float(stats.get("wall_time", run_wall)) or run_wall
+    if stats.get("method") == "sheet":
+        size = f"{stats.get('n_active', 0)} wet nodes (method sheet)"
+        rate = ""
+    else:
+        particle_steps = _particle_steps(stats)
+        size = f"{stats.get('n_particles', 0)} particles"
+        rate = (f", {particle_steps / solver_wall if solver_wall > 0 else float('nan'):.0f} "
+                "particle-steps/s")
     print(
-        f"{writer.n_slices} slices to t = {lava.time:g} s, {stats.get('n_particles', 0)} "
-        f"particles, {stats.get('steps', 0)} steps, {wall:.1f} s wall time "
-        f"({run_wall:.1f} s to run), "
-        f"{particle_steps / solver_wall if solver_wall > 0 else float('nan'):.0f} "
-        "particle-steps/s",
+        f"{writer.n_slices} slices to t = {lava.time:g} s, {size}, "
+        f"{stats.get('steps', 0)} steps, {wall:.1f} s wall time "
+        f"({run_wall:.1f} s to run){rate}",
         file=out,
     )
     return 0

@@ -392,3 +392,42 @@ duration = 1.0
     path.write_text(path.read_text().replace('law = "dragoni"', 'law = "bingham"'))
     with pytest.raises(SceneError, match=r"\[rheology.base\] law must be one of"):
         load_scene(path)
+
+
+def test_a_scene_file_runs_the_sheet_method(tmp_path):
+    """``method = "sheet"`` in [run]: the depth-averaged method from a scene
+    file, on a hydrograph vent; the volume on the grid is what erupted."""
+    from landlab_lava.scenes.files import build_scene
+
+    scene = tmp_path / "sheet.toml"
+    scene.write_text("""
+[dem]
+kind = "cone"
+shape = [31, 31]
+spacing = 20.0
+height = 40.0
+radius = 280.0
+crater_radius = 30.0
+crater_depth = 2.0
+
+[[vents]]
+x = "crater"
+y = "crater"
+effusion_rate = [[0.0, 20.0], [1800.0, 20.0], [3600.0, 0.0]]
+radius = 25.0
+
+[rheology]
+law = "vft_basalt"
+
+[run]
+duration = 3600.0
+method = "sheet"
+output = "out/sheet.nc"
+""")
+    grid, lava, settings = build_scene(scene)
+    lava.run_one_step(settings.duration)
+    assert lava.stats["method"] == "sheet" and lava.stats["steps"] > 10
+    volume = float((grid.at_node["lava__thickness"] * grid.dx * grid.dy).sum())
+    assert volume == pytest.approx(lava.stats["erupted_volume"] - lava.stats["lost_volume"],
+                                   rel=1e-10)
+    assert lava.stats["erupted_volume"] == pytest.approx(20.0 * 1800.0 + 10.0 * 1800.0)
