@@ -114,6 +114,7 @@ import time as _time
 import numpy as np
 
 from ...errors import LavaFlowInstabilityError
+from ...params.checks import check_number
 from ..base import LavaMethod, TerrainView
 from . import kernels as K
 from .validity import MAX_ASPECT, MAX_REDUCED_REYNOLDS, MAX_SLOPE
@@ -126,20 +127,6 @@ _CHECKPOINT_VERSION = 1
 YIELD_FLOOR = 0.02
 #: A step shorter than this fraction of the time (and of 1 s) raises.
 MIN_STEP = 1e-12
-
-
-def _option(name, value, low, high=None, low_open=True, unit=""):
-    """``value`` as a float in the range, or ValueError naming ``name``."""
-    lo = "(" if low_open else "["
-    hi = f"{high:g}]" if high is not None else "inf)"
-    rng = f"{lo}{low:g}, {hi}"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or (
-            not math.isfinite(value)):
-        raise ValueError(f"{name} must be a finite number in {rng}{unit}, got {value!r}")
-    value = float(value)
-    if value < low or (low_open and value == low) or (high is not None and value > high):
-        raise ValueError(f"{name} must be a finite number in {rng}{unit}, got {value!r}")
-    return value
 
 
 class SheetMethod(LavaMethod):
@@ -254,25 +241,23 @@ class SheetMethod(LavaMethod):
                  on_invalid="warn"):
         if not isinstance(terrain, TerrainView):
             raise ValueError(f"terrain must be a TerrainView, got {type(terrain).__name__}")
-        self.density = _option("density", density, 0.0, unit=" kg/m3")
-        self.gravity = _option("gravity", gravity, 0.0, unit=" m/s2")
-        self.fixed_step = None if fixed_step is None else _option(
-            "fixed_step", fixed_step, 0.0, unit=" s")
-        self.wet_thickness = _option("wet_thickness", wet_thickness, 0.0, unit=" m")
-        self.arrival_thickness = self.wet_thickness if arrival_thickness is None else _option(
-            "arrival_thickness", arrival_thickness, 0.0, unit=" m")
-        self.courant = _option("courant", courant, 0.0, 1.0)
-        self.max_step = _option("max_step", max_step, 0.0, unit=" s")
-        self.initial_step = _option("initial_step", initial_step, 0.0, unit=" s")
-        self.growth = _option("growth", growth, 1.0)
-        self.tolerance = _option("tolerance", tolerance, 0.0, 1e-2)
+        self.density = check_number("density", density, "kg/m3", low=0.0, strict=True)
+        self.gravity = check_number("gravity", gravity, "m/s2", low=0.0, strict=True)
+        self.fixed_step = None if fixed_step is None else check_number("fixed_step", fixed_step, "s", low=0.0, strict=True)
+        self.wet_thickness = check_number("wet_thickness", wet_thickness, "m", low=0.0, strict=True)
+        self.arrival_thickness = self.wet_thickness if arrival_thickness is None else check_number("arrival_thickness", arrival_thickness, "m", low=0.0, strict=True)
+        self.courant = check_number("courant", courant, low=0.0, high=1.0, strict=True)
+        self.max_step = check_number("max_step", max_step, "s", low=0.0, strict=True)
+        self.initial_step = check_number("initial_step", initial_step, "s", low=0.0, strict=True)
+        self.growth = check_number("growth", growth, low=1.0, strict=True)
+        self.tolerance = check_number("tolerance", tolerance, low=0.0, high=1e-2, strict=True)
         if isinstance(max_iterations, (bool, np.bool_)) or not isinstance(
                 max_iterations, numbers.Integral) or max_iterations < 1:
             raise ValueError(f"max_iterations must be an integer in [1, inf), "
                              f"got {max_iterations!r}")
         self.max_iterations = int(max_iterations)
-        self.yield_change = _option("yield_change", yield_change, 0.0, 1.0)
-        self.max_cooling = _option("max_cooling", max_cooling, 0.0, unit=" K")
+        self.yield_change = check_number("yield_change", yield_change, low=0.0, high=1.0, strict=True)
+        self.max_cooling = check_number("max_cooling", max_cooling, "K", low=0.0, strict=True)
         if on_invalid not in ("warn", "raise"):
             raise ValueError(f"on_invalid must be 'warn' or 'raise', got {on_invalid!r}")
         self.on_invalid = on_invalid
@@ -448,8 +433,8 @@ class SheetMethod(LavaMethod):
         self._local[act] = np.arange(act.size, dtype=np.int64)
 
     def _add_resting(self, nodes, height, temperature):
-        height = _option("height", height, 0.0, unit=" m")
-        temperature = _option("temperature", temperature, -273.15, unit=" degC")
+        height = check_number("height", height, "m", low=0.0, strict=True)
+        temperature = check_number("temperature", temperature, "degC", low=-273.15, strict=True)
         nodes = nodes[self._kind[nodes] == K.CORE]
         if nodes.size == 0:
             return
@@ -470,7 +455,7 @@ class SheetMethod(LavaMethod):
     def add_cylinder(self, x, y, radius, height, temperature):
         """Add resting lava: ``height`` (m) on the core nodes within
         ``radius`` of ``(x, y)`` (at least the nearest node)."""
-        radius = _option("radius", radius, 0.0, low_open=False, unit=" m")
+        radius = check_number("radius", radius, "m", low=0.0)
         self._add_resting(self._disc_nodes(float(x), float(y), radius, nearest=True),
                           height, temperature)
 
@@ -795,7 +780,7 @@ class SheetMethod(LavaMethod):
 
     def advance(self, duration, progress=None):
         """Advance exactly ``duration`` simulated seconds (>= 0)."""
-        duration = _option("duration", duration, 0.0, low_open=False, unit=" s")
+        duration = check_number("duration", duration, "s", low=0.0)
         wall = _time.perf_counter()
         target = self.time + duration
         self._prov = None

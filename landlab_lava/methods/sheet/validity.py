@@ -21,7 +21,8 @@ Oron, A., Davis, S. H. & Bankoff, S. G. (1997). Long-scale evolution of
 thin liquid films. Reviews of Modern Physics, 69, 931-980.
 """
 import math
-import numbers
+
+from ...params.checks import check_number
 
 #: Largest reduced Reynolds number ``Re H / L`` of a valid sheet.
 MAX_REDUCED_REYNOLDS = 1.0
@@ -29,14 +30,6 @@ MAX_REDUCED_REYNOLDS = 1.0
 MAX_ASPECT = 0.3
 #: Largest ground slope (m/m) of a valid sheet (30 degrees).
 MAX_SLOPE = math.tan(math.radians(30.0))
-
-
-def _positive(name, value, allow_zero=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(
-            value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        rng = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be a finite number {rng}, got {value!r}")
-    return float(value)
 
 
 def sheet_speed(thickness, viscosity, slope, density=2500.0, gravity=9.81):
@@ -95,17 +88,17 @@ def sheet_validity(thickness, length, viscosity, slope=0.0, speed=None, density=
     Oron, A., Davis, S. H. & Bankoff, S. G. (1997). Long-scale evolution of
     thin liquid films. Reviews of Modern Physics, 69, 931-980.
     """
-    h = _positive("thickness", thickness)
-    length = _positive("length", length)
-    mu = _positive("viscosity", viscosity)
-    slope = _positive("slope", slope, allow_zero=True)
-    rho = _positive("density", density)
-    g = _positive("gravity", gravity)
+    h = check_number("thickness", thickness, low=0.0, strict=True)
+    length = check_number("length", length, low=0.0, strict=True)
+    mu = check_number("viscosity", viscosity, low=0.0, strict=True)
+    slope = check_number("slope", slope, low=0.0)
+    rho = check_number("density", density, low=0.0, strict=True)
+    g = check_number("gravity", gravity, low=0.0, strict=True)
     aspect = h / length
     if speed is None:
         u = sheet_speed(h, mu, max(slope, aspect), rho, g)
     else:
-        u = _positive("speed", speed, allow_zero=True)
+        u = check_number("speed", speed, low=0.0)
     re = reduced_reynolds(h, length, u, mu, rho)
     figures = f"Re* = {re:.3g}, H/L = {aspect:.3g}, slope = {slope:.3g}, U = {u:.3g} m/s"
     broken = []
