@@ -5,8 +5,11 @@ footprint of side ``s`` centred on the particle. Its volume ``s^3`` is shared
 among the node cells its footprint overlaps, in proportion to the overlap
 area, so the thickness ``sum over particles of s^3 * overlap / (s^2 dx dy)``
 conserves volume exactly and stays smooth when particles are coarser than
-the DEM. Shares that would fall on a wall or exit node (which have no cell)
-go to the particle's own node instead.
+the DEM. Shares that would fall on a wall or exit node (which have no cell),
+or beyond the raster's edge, go to the particle's own node instead; a
+particle whose own node is off the raster counts at the nearest edge node.
+So the volume of the thickness field, ``sum(thickness) * dx * dy``, is the
+particles' volume ``n * s^3`` to rounding, whatever the particles' positions.
 """
 import math
 
@@ -35,15 +38,17 @@ def particles_to_nodes(x, y, z, temperature, is_solid, spacing, kind, x0, y0,
     half = 0.5 * spacing
     depth_per_area = spacing / (dx * dy)  # s^3 / s^2 / (dx dy) per unit overlap
     for i in range(x.shape[0]):
-        c_home = int(math.floor((x[i] - x0) / dx + 0.5))
-        r_home = int(math.floor((y[i] - y0) / dy + 0.5))
-        if c_home < 0 or c_home >= nx or r_home < 0 or r_home >= ny:
+        if not (math.isfinite(x[i]) and math.isfinite(y[i])):
             continue
+        # the own node, or the nearest edge node for a particle off the raster
+        c_home = min(max(int(math.floor((x[i] - x0) / dx + 0.5)), 0), nx - 1)
+        r_home = min(max(int(math.floor((y[i] - y0) / dy + 0.5)), 0), ny - 1)
         home = r_home * nx + c_home
-        c_lo = max(int(math.floor((x[i] - half - x0) / dx + 0.5)), 0)
-        c_hi = min(int(math.floor((x[i] + half - x0) / dx + 0.5)), nx - 1)
-        r_lo = max(int(math.floor((y[i] - half - y0) / dy + 0.5)), 0)
-        r_hi = min(int(math.floor((y[i] + half - y0) / dy + 0.5)), ny - 1)
+        # every cell the footprint overlaps, those beyond the edge included
+        c_lo = int(math.floor((x[i] - half - x0) / dx + 0.5))
+        c_hi = int(math.floor((x[i] + half - x0) / dx + 0.5))
+        r_lo = int(math.floor((y[i] - half - y0) / dy + 0.5))
+        r_hi = int(math.floor((y[i] + half - y0) / dy + 0.5))
         for r in range(r_lo, r_hi + 1):
             oy = (min(y[i] + half, y0 + (r + 0.5) * dy)
                   - max(y[i] - half, y0 + (r - 0.5) * dy))
@@ -54,8 +59,9 @@ def particles_to_nodes(x, y, z, temperature, is_solid, spacing, kind, x0, y0,
                       - max(x[i] - half, x0 + (c - 0.5) * dx))
                 if ox <= 0.0:
                     continue
-                node = r * nx + c
-                if kind[r, c] != FLOW:
+                if 0 <= r < ny and 0 <= c < nx and kind[r, c] == FLOW:
+                    node = r * nx + c
+                else:
                     node = home
                 depth = ox * oy * depth_per_area
                 thickness[node] += depth
