@@ -58,7 +58,17 @@ whose message names the file and the key)::
 
 Paths in ``[dem]`` are relative to the scene file's folder; ``[run] output``
 is relative to the current folder (default ``<stem>_output/<stem>.nc``,
-``<stem>`` the scene file's name without ``.toml``).
+``<stem>`` the scene file's name without ``.toml``) and must stay inside it
+or inside the scene's folder (``".."`` that climbs out is refused); an
+absolute path writes elsewhere on purpose. ``[dem] name`` is the file name
+of a matplotlib sample, not a path.
+
+Checked before any work, each naming its key and the allowed range: the
+memory a cone's ``shape`` needs (:data:`BYTES_PER_NODE`), that every vent's
+disc lies over open core nodes
+(:func:`landlab_lava.sph.sources.check_vent_disc`), and that the particles
+the vents erupt over ``[run] duration`` fit in memory
+(:func:`landlab_lava.sph.sources.check_emission`).
 
 Functions
 ---------
@@ -90,6 +100,11 @@ RHEOLOGY_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni", "stora1999", "bing
 
 #: The laws a Bingham law may take as its base (``[rheology.base]``).
 _BASE_LAWS = ("newtonian", "vft_basalt", "vft", "dragoni")
+
+#: Memory a run takes per grid node (bytes): the peak of building a cone's
+#: Landlab grid and the component is about 470 bytes a node (1000 x 1000
+#: nodes); the margin is for the output writers' copies.
+BYTES_PER_NODE = 1024
 
 _TOP_LEVEL = ("title", "description", "dem", "vents", "rheology", "thermal", "run", "lava")
 _REQUIRED = object()
@@ -309,6 +324,7 @@ def _load_dem(file, table, folder):
                 if not (isinstance(value, list) and len(value) == 2 and all(
                         isinstance(v, int) and not isinstance(v, bool) for v in value)):
                     table.fail(key, "must be a list of two integers [rows, columns]", value)
+                _check_grid_memory(table, key, value)
                 kwargs[key] = tuple(value)
             elif key == "seed":
                 kwargs[key] = table.integer(key)
@@ -337,9 +353,10 @@ def _load_dem(file, table, folder):
 
         table.only(common + ["name"])
         name = table.string("name", SAMPLE_DEM)
+        _check_sample_name(table, name)
         try:
             grid = read_sample_dem(name)
-        except (FileNotFoundError, KeyError, ValueError) as error:
+        except (OSError, KeyError, ValueError, TypeError) as error:
             table.fail("name", f"is not a usable matplotlib sample DEM ({error})", name)
         crater, source = None, f"matplotlib sample data {name}"
     if table.has("window"):
@@ -354,6 +371,48 @@ def _load_dem(file, table, folder):
     if boundaries == "closed":
         grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
     return grid, crater, source
+
+
+def _check_grid_memory(table, key, shape):
+    """Refuse a grid whose nodes would not fit in memory, before building it."""
+    from .sph.sources import memory_budget
+
+    rows, columns = shape
+    if rows < 1 or columns < 1:
+        return  # synthetic_volcano says what it needs
+    need = float(rows) * float(columns) * BYTES_PER_NODE
+    budget = memory_budget()
+    if need > budget:
+        largest = int(math.isqrt(int(budget // BYTES_PER_NODE)))
+        table.fail(key, f"needs about {need / 1e9:.3g} GB for its {rows * columns:.3g} "
+                        f"nodes ({BYTES_PER_NODE} bytes each), more than the "
+                        f"{budget / 1e9:.3g} GB a run may use: at most about "
+                        f"{int(budget // BYTES_PER_NODE):.3g} nodes (e.g. "
+                        f"[{largest}, {largest}])", shape)
+
+
+def _check_sample_name(table, name):
+    """A sample DEM is named by its file name in matplotlib's sample data."""
+    if (not name or name != Path(name).name or name in (".", "..") or "\\" in name
+            or not name.endswith(".npz")):
+        table.fail("name", "must be the file name of a matplotlib sample DEM "
+                           "(an .npz, e.g. 'jacksboro_fault_dem.npz'), not a path", name)
+
+
+def _check_output_path(table, output, scene_path):
+    """A relative ``[run] output`` stays inside the current folder or the
+    scene's folder; an absolute one is taken as given, on purpose."""
+    if output.is_absolute():
+        return output
+    here = Path.cwd().resolve()
+    target = (here / output).resolve()
+    roots = (here, Path(scene_path).parent.resolve())
+    if not any(target == root or target.is_relative_to(root) for root in roots):
+        table.fail("output", f"must stay inside the current folder {str(here)!r} or the "
+                             f"scene's folder {str(roots[1])!r} (it leads to "
+                             f"{str(target)!r}); give an absolute path to write "
+                             "elsewhere on purpose", str(output))
+    return output
 
 
 def _dem_path(table, folder):
@@ -433,6 +492,35 @@ def _load_vents(file, entries, grid, crater):
         _check_vent_position(table, grid, vent)
         vents.append(vent)
     return vents
+
+
+def _check_vents_before_work(file, entries, vents, grid, lava_flow, duration):
+    """Each vent's disc over open core nodes, and the particles the vents
+    erupt over the run within memory: SceneErrors naming the vent's key."""
+    from .components.lava_flow import LavaFlow
+    from .sph.sources import check_emission, check_vent_disc
+
+    spacing = lava_flow.get("particle_spacing") or min(grid.dx, grid.dy)
+    kinds = LavaFlow._node_kinds(grid).reshape(grid.shape)
+    for k, vent in enumerate(vents):
+        label = f"[[vents]] #{k + 1}"
+        try:
+            check_vent_disc(vent.x, vent.y, vent.radius, spacing, kinds,
+                            float(grid.x_of_node[0]), float(grid.y_of_node[0]),
+                            grid.dx, grid.dy, label=label)
+        except ValueError as error:
+            message = str(error).replace(f"{label}.radius", f"{label} radius", 1)
+            if vent.radius is None:
+                message += f" (give {label} radius)"
+            raise SceneError(f"{file}: {message}") from None
+    try:
+        check_emission(vents, spacing, 0.0, duration)
+    except ValueError as error:
+        message = str(error)
+        k = int(message[len("vents["):message.index("]")])
+        message = message.replace(f"vents[{k}].effusion_rate",
+                                  f"[[vents]] #{k + 1} effusion_rate", 1)
+        raise SceneError(f"{file}: {message}") from None
 
 
 def _check_vent_position(table, grid, vent):
@@ -518,6 +606,7 @@ def _load_run(file, data, scene_path):
     output = Path(table.string("output", f"{stem}_output/{stem}.nc")).expanduser()
     if output.suffix != ".nc":
         table.fail("output", "must be a path ending in .nc", str(output))
+    output = _check_output_path(table, output, scene_path)
     particles = table.boolean("particles", False)
     kwargs = {}
     for key, default in component.items():
@@ -604,6 +693,7 @@ def load_scene(path):
         for key in ("x", "y"):
             if key in block:
                 block[key] = _position(table, key, grid, crater)
+    _check_vents_before_work(file, data.get("vents", []), vents, grid, kwargs, duration)
     settings = RunSettings(scene=path, title=title, duration=duration,
                            output_interval=interval, output=output, particles=particles)
     return {"grid": grid, "vents": vents, "rheology": rheology, "rheology_law": law,
