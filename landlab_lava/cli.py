@@ -202,6 +202,7 @@ def build_parser():
         "--no-progress", action="store_true", help="do not show the progress bar"
     )
     run.add_argument("--no-maps", action="store_true", help="do not draw the PNG maps")
+    _add_safety_options(run)
     run.add_argument(
         "--threads", type=_positive_int, default=None, metavar="N",
         help="threads of the solver's parallel loops (numba.set_num_threads); "
@@ -430,31 +431,105 @@ def _set_threads(n):
     numba.set_num_threads(n)
 
 
+def _add_safety_options(run):
+    """``--overwrite`` and ``--resume`` of ``run``."""
+    group = run.add_mutually_exclusive_group()
+    group.add_argument(
+        "--overwrite", action="store_true",
+        help="replace the outputs of an earlier run, and take the output folder over "
+             "even from a run still writing there")
+    group.add_argument(
+        "--resume", action="store_true",
+        help="continue the run that an interrupt (Ctrl-C, SIGTERM) stopped, from its "
+             "checkpoint beside the output, to the same end as an uninterrupted run")
+
+
+class _Interrupted(Exception):
+    """Raised between two steps when a stop was asked for."""
+
+
+def _resume_command(args):
+    import shlex
+
+    words = [PROG, "run", str(args.scene), "--resume"]
+    if args.output is not None:
+        words += ["--output", str(args.output)]
+    if getattr(args, "threads", None) is not None:
+        words += ["--threads", str(args.threads)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def _open_run(args, settings, output, grid, lava, resume_point, series_attrs):
+    """The lava flow and the writer of a new run, or of one resumed."""
+    from landlab_lava.io.netcdf import NetCDFWriter, sibling_paths
+
+    paths = sibling_paths(output)
+    if args.resume:
+        if not resume_point.exists():
+            raise CLIError(
+                f"--resume: no checkpoint {str(resume_point.checkpoint)!r} to resume from "
+                "(the run finished, or was never interrupted with Ctrl-C or SIGTERM)")
+        resume_point.load_record(args.scene)
+        from landlab_lava.scene_file import load_scene
+
+        LavaFlow = _import_solver()[0]
+        grid = load_scene(args.scene)["grid"]
+        try:
+            lava = LavaFlow.from_checkpoint(grid, resume_point.checkpoint)
+        except (OSError, EOFError, ValueError) as error:
+            raise CLIError(f"--resume: cannot read the checkpoint "
+                           f"{str(resume_point.checkpoint)!r} ({error})") from error
+        writer = NetCDFWriter.reopen(output, grid, attrs=series_attrs)
+        return grid, lava, writer
+    existing = [p for p in (*paths.values(), *resume_point.paths) if p.exists()]
+    if existing and not args.overwrite:
+        hint = " or --resume to continue it" if resume_point.exists() else ""
+        raise CLIError(f"output: {str(existing[0])!r} exists from an earlier run; pass "
+                       f"--overwrite to replace it{hint}, or write elsewhere (--output)")
+    resume_point.remove()
+    writer = NetCDFWriter(output, grid, particles=settings.particles, attrs=series_attrs)
+    return grid, lava, writer
+
+
 def run_scene(args, out=None):
     """Run the ``run`` subcommand: a scene file, its time series and maps.
+
+    The output folder is locked for the run (``.landlab-lava.lock``); the
+    outputs of an earlier run are replaced only with ``--overwrite``. The
+    first SIGINT (Ctrl-C) or SIGTERM lets the step end, then writes a
+    checkpoint and a last slice and prints the command that resumes
+    (``--resume``); the exit status is then 130.
 
     Parameters
     ----------
     args : argparse.Namespace
-        ``scene``, ``output`` (or None), ``no_progress``, ``no_maps`` and
-        ``threads`` (or None).
+        ``scene``, ``output`` (or None), ``no_progress``, ``no_maps``,
+        ``threads`` (or None), ``overwrite`` and ``resume``.
     out : file, optional
         Where the report goes; by default ``sys.stdout``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        The exit status, 0 (130 when stopped by a signal).
     """
-    from landlab_lava.io.netcdf import NetCDFWriter
+    from landlab_lava.io.maps import remove_stale_temporaries
+    from landlab_lava.io.netcdf import OutputError, sibling_paths
     from landlab_lava.io.render import render_maps
-    from landlab_lava.scene_file import build_scene
+    from landlab_lava.io.safety import (OutputLock, ResumePoint, StopRequest,
+                                        stray_checkpoint_files)
+    from landlab_lava.scene_file import build_scene, load_scene
 
     out = sys.stdout if out is None else out
     start = time.perf_counter()
     if getattr(args, "threads", None) is not None:
         _set_threads(args.threads)
-    grid, lava, settings = build_scene(args.scene)
+    args.overwrite = getattr(args, "overwrite", False)
+    args.resume = getattr(args, "resume", False)
+    if args.resume:
+        grid, lava, settings = None, None, load_scene(args.scene)["settings"]
+    else:
+        grid, lava, settings = build_scene(args.scene)
     output = Path(args.output) if args.output is not None else settings.output
     if output.suffix != ".nc":
         raise CLIError(f"--output: expected a path ending in .nc, got {str(output)!r}")
@@ -463,31 +538,71 @@ def run_scene(args, out=None):
     except OSError as error:
         raise CLIError(f"output: cannot create {str(output.parent)!r}: {error.strerror}") from error
 
-    writer = NetCDFWriter(
-        output, grid, particles=settings.particles,
-        attrs={"title": settings.title, "scene_file": settings.scene.name,
-               "history": f"{PROG} run {settings.scene.name}"},
-    )
-    times = settings.output_times
-    progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
-    try:
-        with writer:
-            writer.write(lava)
-            for target in times[1:]:
-                lava.run_one_step(target - lava.time, progress=progress)
-                writer.write(lava)
-                progress.refresh()
-    finally:
-        progress.close()
-    run_wall = time.perf_counter() - start
+    resume_point = ResumePoint(output)
+    series_attrs = {"title": settings.title, "scene_file": settings.scene.name,
+                    "history": f"{PROG} run {settings.scene.name}"}
+    lock = OutputLock(output.parent, overwrite=args.overwrite,
+                      warn=lambda message: print(f"{PROG}: {message}", file=sys.stderr),
+                      command=" ".join([PROG, "run", str(args.scene)]))
+    with lock:
+        # strays of runs killed here before (the lock says none is running)
+        remove_stale_temporaries([*sibling_paths(output).values(), *resume_point.paths],
+                                 any_owner=True)
+        for stray in stray_checkpoint_files(output.parent):
+            stray.unlink()
+        grid, lava, writer = _open_run(args, settings, output, grid, lava, resume_point,
+                                       series_attrs)
+        times = [t for t in settings.output_times
+                 if writer.n_slices == 0 or t > lava.time * (1.0 + 1e-12) + 1e-12]
+        progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
+        stop = StopRequest(f"{PROG}: stopping after this step, then writing a checkpoint "
+                           "(interrupt again to stop at once)")
 
-    written = [writer.path]
-    if writer.final_path is not None:
-        written.append(writer.final_path)
-    if writer.particles_path is not None:
-        written.append(writer.particles_path)
-    if not args.no_maps:
-        written += render_maps(writer.path)
+        def step_done(solver=None):
+            progress(solver)
+            if stop.requested:
+                raise _Interrupted
+
+        interrupted = False
+        try:
+            with writer, stop:
+                try:
+                    if writer.n_slices == 0:
+                        writer.write(lava)
+                        times = times[1:]
+                    for target in times:
+                        if stop.requested:
+                            raise _Interrupted
+                        lava.run_one_step(target - lava.time, progress=step_done)
+                        writer.write(lava)
+                        progress.refresh()
+                except _Interrupted:
+                    interrupted = True
+                    _stop_cleanly(lava, writer, resume_point, args.scene)
+        finally:
+            progress.close()
+        run_wall = time.perf_counter() - start
+        if interrupted:
+            print(f"{PROG}: stopped at t = {lava.time:g} s of {settings.duration:g} s; "
+                  f"wrote {resume_point.checkpoint}; resume with:", file=sys.stderr)
+            print(f"  {_resume_command(args)}", file=sys.stderr)
+            return 130
+        resume_point.remove()  # the run is complete
+
+        written = [writer.path]
+        if writer.final_path is not None:
+            written.append(writer.final_path)
+        if writer.particles_path is not None:
+            written.append(writer.particles_path)
+        if not args.no_maps:
+            try:
+                written += render_maps(writer.path)
+            except OSError as error:
+                from landlab_lava.io.netcdf import _describe_failure
+
+                raise OutputError(_describe_failure(
+                    getattr(error, "filename", None) or writer.path.parent / "maps",
+                    error)) from None
     wall = time.perf_counter() - start
     stats = lava.stats
     for path in written:
@@ -503,6 +618,21 @@ def run_scene(args, out=None):
         file=out,
     )
     return 0
+
+
+def _stop_cleanly(lava, writer, resume_point, scene):
+    """After a stop request, between two steps: the checkpoint first (the
+    state exactly as an uninterrupted run has it there), then a last slice
+    of the fields now."""
+    try:
+        resume_point.save(lava, scene, writer.n_slices)
+    except OSError as error:
+        from landlab_lava.io.netcdf import OutputError, _describe_failure
+
+        raise OutputError(_describe_failure(resume_point.checkpoint, error)) from None
+    if writer._last_time is None or lava.time > writer._last_time:
+        lava.run_one_step(0.0)  # the node fields of the state now
+        writer.write(lava)
 
 
 def run_render(args, out=None):

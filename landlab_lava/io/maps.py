@@ -173,10 +173,79 @@ def _coordinates(grid):
     return x, y
 
 
+#: Temporary files are ``.<name>.tmp-<pid>-<random><suffix>`` beside ``<name>``.
+TEMPORARY_TAG = ".tmp-"
+
+
 def _temporary_sibling(path, suffix=".tmp"):
-    """A fresh hidden name in the same folder as ``path``."""
+    """A fresh hidden name in the same folder as ``path``, carrying the
+    writer's process id, so that a later run can tell a stray temporary file
+    left by a killed process (:func:`remove_stale_temporaries`)."""
     path = Path(path)
-    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}{suffix}")
+    return path.with_name(
+        f".{path.name}{TEMPORARY_TAG}{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}")
+
+
+def _process_alive(pid):
+    """Whether a process with this id runs on this machine."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    except OSError:
+        return False
+    return True
+
+
+def remove_stale_temporaries(paths, *, any_owner=False):
+    """Remove the temporary files that writes of ``paths`` left behind when
+    their process was killed (SIGKILL, power loss) before renaming them.
+
+    Parameters
+    ----------
+    paths : iterable of path
+        Files whose temporary siblings to look for.
+    any_owner : bool, optional
+        Remove them whatever process made them (the caller holds the
+        folder's lock, so no live writer can own them); by default only
+        those of processes that no longer run, and those of the format
+        before the process id was in the name.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files removed.
+    """
+    import re
+
+    removed = []
+    for path in paths:
+        path = Path(path)
+        folder = path.parent
+        if not folder.is_dir():
+            continue
+        new = re.compile(re.escape(f".{path.name}{TEMPORARY_TAG}") + r"(\d+)-[0-9a-f]{8}")
+        old = re.compile(re.escape(f".{path.name}.") + r"[0-9a-f]{12}(\.\w+)?$")
+        for entry in folder.iterdir():
+            name = entry.name
+            if not name.startswith(f".{path.name}."):
+                continue
+            match = new.match(name)
+            if match:
+                stale = any_owner or not _process_alive(int(match.group(1)))
+            else:
+                stale = bool(old.match(name))
+            if stale and entry.is_file():
+                try:
+                    entry.unlink()
+                except FileNotFoundError:
+                    continue
+                removed.append(entry)
+    return removed
 
 
 def _safe_write(path, write, suffix=".tmp"):

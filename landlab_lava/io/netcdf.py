@@ -40,7 +40,17 @@ a sync, and only after the data), then the scalar ``complete_slices`` (and
 again. A process killed at any moment (SIGKILL included) leaves files that
 open with :func:`xarray.open_dataset` and hold every complete slice;
 :func:`open_output` and :func:`open_particles` read them trimmed to the
-slices that ``complete_slices`` vouches for.
+slices that ``complete_slices`` vouches for. Temporary files carry the
+writer's process id in their name; a writer removes those of dead processes
+when it creates its files.
+
+A write that fails (disk full, file too large, no permission) raises one
+:class:`OutputError` (an ``OSError``) naming the file, after closing the
+files it had open without touching what they hold, so the interpreter never
+crashes on half-closed netCDF handles; the component's state is untouched
+and can be written elsewhere (a new writer, or a checkpoint). A writer
+opened with :meth:`NetCDFWriter.reopen` appends to the files of an earlier,
+interrupted run.
 """
 
 from __future__ import annotations
@@ -49,10 +59,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .maps import FIELD_ATTRS, _coordinates, _field_attrs, _safe_write
+from .maps import (FIELD_ATTRS, _coordinates, _field_attrs, _safe_write,
+                   remove_stale_temporaries)
 
 __all__ = [
     "NetCDFWriter",
+    "OutputError",
     "open_output",
     "open_particles",
     "sibling_paths",
@@ -75,6 +87,63 @@ _CLASSIC_TYPES = {
 }
 
 _INT32_MAX = np.iinfo(np.int32).max
+
+
+class OutputError(OSError):
+    """A file of the output could not be written; the message names it."""
+
+
+def _describe_failure(path, error):
+    """``cannot write PATH: reason (N MB free on its disk)``."""
+    import shutil
+
+    reason = getattr(error, "strerror", None) or " ".join(str(error).split()) or (
+        type(error).__name__)
+    try:
+        free = shutil.disk_usage(Path(path).parent).free
+        room = f"; {free / 1e6:.3g} MB free on its disk"
+    except OSError:
+        room = ""
+    return f"cannot write {str(path)!r}: {reason} (is the disk full?{room})"
+
+
+def _forget(handle):
+    """Drop a netCDF4 handle whose write failed without closing it.
+
+    netCDF-C's ``nc_close`` of a classic file after a failed write crashes
+    the interpreter (a segmentation fault, seen with netCDF4 1.7.5 when a
+    file reaches the file-size limit); what the file held at its last
+    ``sync`` is on disk already, so the handle is left open (its descriptor
+    is freed at exit) and marked closed for netCDF4's finaliser.
+    """
+    if handle is None:
+        return
+    try:
+        handle._isopen = 0
+    except AttributeError:
+        pass
+
+
+def _close_quietly(handle):
+    """Close a netCDF4 handle whatever state a failed write left it in.
+
+    netCDF4 marks a dataset closed only when ``nc_close`` succeeds; after a
+    failed one, its finaliser would close the freed file again and crash
+    the interpreter (a segmentation fault at exit). The mark is set here
+    either way. Returns the error of the close, or None.
+    """
+    if handle is None:
+        return None
+    try:
+        if handle.isopen():
+            handle.close()
+    except Exception as error:  # noqa: BLE001 - reported by the caller
+        try:
+            handle._isopen = 0
+        except AttributeError:
+            pass
+        return error
+    return None
 
 
 def sibling_paths(path):
@@ -213,20 +282,139 @@ class NetCDFWriter:
         self._particle_vars = None
         self._info = {}
         self._last_time = None
+        self._failure = None
+
+    @classmethod
+    def reopen(cls, path, grid, attrs=None, final=True):
+        """A writer that appends to the files an earlier writer left at
+        ``path`` (an interrupted run being resumed), after its last complete
+        slice.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The time-series file; its particle file beside it is appended to
+            as well if it exists.
+        grid : landlab.RasterModelGrid
+            The grid, of the series' shape.
+        attrs, final
+            As for the constructor.
+
+        Raises
+        ------
+        ValueError
+            If there is no series at ``path`` or it does not fit ``grid``.
+        OutputError
+            If a file cannot be opened for writing.
+        """
+        import netCDF4
+
+        paths = sibling_paths(path)
+        series_path = paths["series"]
+        if not series_path.is_file():
+            raise ValueError(f"path: no time series {str(series_path)!r} to append to")
+        writer = cls(series_path, grid, fields=["topographic__elevation"],
+                     particles=paths["particles"].is_file(), attrs=attrs, final=final)
+        remove_stale_temporaries([p for p in paths.values()])
+        try:
+            handle = netCDF4.Dataset(series_path, "a")
+        except OSError as error:
+            raise OutputError(_describe_failure(series_path, error)) from None
+        writer._series = handle
+        fields = [name for name, v in handle.variables.items()
+                  if v.dimensions == ("time", "y", "x")]
+        shape = (handle.dimensions["y"].size, handle.dimensions["x"].size)
+        if not fields or shape != tuple(grid.shape) or "complete_slices" not in handle.variables:
+            writer._abandon()
+            raise ValueError(f"path: {str(series_path)!r} is not a time series of a grid of "
+                             f"shape {tuple(grid.shape)}")
+        writer.fields = fields
+        writer.n_slices = int(handle["complete_slices"].getValue())
+        if writer.n_slices:
+            writer._last_time = float(handle["time"][writer.n_slices - 1])
+        if writer.particles_path is not None:
+            try:
+                particles = netCDF4.Dataset(writer.particles_path, "a")
+            except OSError as error:
+                writer._abandon()
+                raise OutputError(_describe_failure(writer.particles_path, error)) from None
+            writer._particles = particles
+            complete = int(particles["complete_obs"].getValue())
+            slices = np.asarray(particles["slice"][:complete])
+            # observations of a slice the series does not vouch for are dropped
+            writer._n_obs = int(np.searchsorted(slices, writer.n_slices))
+            writer._particle_vars = {name: None for name, v in particles.variables.items()
+                                     if v.dimensions == ("obs",)}
+        return writer
 
     # ------------------------------------------------------------ context
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:  # the error in flight is the one to report
+            self._abandon()
 
     def close(self):
-        """Close the files (a later :meth:`write` is an error)."""
+        """Close the files (a later :meth:`write` is an error).
+
+        Raises
+        ------
+        OutputError
+            If a file cannot be flushed to its disk (all are closed anyway).
+        """
+        failed = None
+        for path, handle in ((self.path, self._series),
+                             (self.particles_path, self._particles)):
+            if handle is not None and handle.isopen():
+                try:  # a flush that fails leaves the file as its last sync did
+                    handle.sync()
+                except RuntimeError as error:
+                    _forget(handle)
+                    if failed is None:
+                        failed = (path, error)
+                    continue
+            error = _close_quietly(handle)
+            if error is not None and failed is None:
+                failed = (path, error)
+        already = getattr(self, "_closed", False)
+        self._closed = True
+        if failed is not None and not already and self._failure is None:
+            self._failure = _describe_failure(*failed)
+            raise OutputError(self._failure) from None
+
+    def _abandon(self):
+        """Close every file without raising (after an error elsewhere); a
+        file whose flush fails is left as its last sync wrote it."""
         for handle in (self._series, self._particles):
             if handle is not None and handle.isopen():
-                handle.close()
+                try:
+                    handle.sync()
+                except RuntimeError:
+                    _forget(handle)
+                    continue
+            _close_quietly(handle)
         self._closed = True
+
+    def _guarded(self, path, function, *args):
+        """Call ``function(*args)``; a failure to write ``path`` closes the
+        files and becomes one :class:`OutputError` naming it."""
+        try:
+            return function(*args)
+        except (OSError, RuntimeError) as error:
+            if isinstance(error, OutputError):
+                raise
+            self._failure = _describe_failure(path, error) + (
+                f"; {str(self.path)!r} keeps its {self.n_slices} complete slices"
+                if self.n_slices else "")
+            # the files hold what their last sync wrote; closing them could
+            # crash netCDF-C on the failing disk (see _forget)
+            _forget(self._series)
+            _forget(self._particles)
+            self._closed = True
+            raise OutputError(self._failure) from None
 
     # ------------------------------------------------------------- writing
     def write(self, lava):
@@ -244,6 +432,9 @@ class NetCDFWriter:
             If ``lava.time`` is not after the last slice's time, or a field
             is not a node field of the grid.
         """
+        if self._failure is not None:
+            raise ValueError(f"write: the writer stopped at an earlier failure "
+                             f"({self._failure}); write to a new writer elsewhere")
         if getattr(self, "_closed", False):
             raise ValueError("write: the writer is closed")
         time = float(lava.time)
@@ -254,7 +445,7 @@ class NetCDFWriter:
                 f"lava.time ({time} s) must be after the last slice's time "
                 f"({self._last_time} s)")
         if self._series is None:
-            self._create(lava)
+            self._guarded(self.path, self._create, lava)
         values = {}
         for name in self.fields:
             if name not in self.grid.at_node:
@@ -264,7 +455,14 @@ class NetCDFWriter:
 
         # Particles first, so that a slice the series holds has its particles.
         if snapshot is not None:
-            self._write_particles(snapshot, time)
+            self._guarded(self.particles_path, self._write_particles, snapshot, time)
+        self._guarded(self.path, self._write_slice, values, time)
+        self.n_slices += 1
+        self._last_time = time
+        if self.final_path is not None:
+            self._guarded(self.final_path, self._write_final, time)
+
+    def _write_slice(self, values, time):
         k = self.n_slices
         series = self._series
         for name, array in values.items():
@@ -273,10 +471,6 @@ class NetCDFWriter:
         series.sync()
         series["complete_slices"].assignValue(k + 1)
         series.sync()
-        self.n_slices = k + 1
-        self._last_time = time
-        if self.final_path is not None:
-            self._write_final(time)
 
     def _create(self, lava):
         import netCDF4
@@ -297,6 +491,8 @@ class NetCDFWriter:
                     f"fields: {name!r} is not a node field of the grid "
                     f"(it has {sorted(grid.at_node.keys())})")
 
+        remove_stale_temporaries(
+            [p for p in (self.path, self.final_path, self.particles_path) if p is not None])
         x, y = _coordinates(grid)
         global_attrs = {
             "Conventions": "CF-1.8",
