@@ -216,3 +216,63 @@ def test_closed_box_through_the_component_needs_the_lead_call():
         assert "vents[0].radius" in str(error)
     else:
         pytest.xfail("needs the lead's call of check_vent_disc in lava_flow.py")
+
+
+# ------------------------------------------- speed and temperature at the vent
+def test_vent_speed_is_bounded_for_the_explicit_method_only():
+    from landlab_lava.sph.sources import MAX_VENT_MACH, check_vent_speed, vent_area
+
+    assert vent_area(2.0, 1.0) == 13.0  # 13 sites of 1 m2
+    fast = Vent(0.0, 0.0, effusion_rate=800.0, radius=2.0)
+    with pytest.raises(ValueError, match=r"vents\[2\].effusion_rate = 800 m3/s leaves"):
+        check_vent_speed(fast, 1.0, 99.0, "wcsph", "vents[2]")
+    check_vent_speed(fast, 1.0, 99.0, "implicit")
+    largest = MAX_VENT_MACH * 99.0 * 13.0
+    check_vent_speed(Vent(0.0, 0.0, effusion_rate=largest * 0.999, radius=2.0), 1.0, 99.0)
+    with pytest.raises(ValueError):
+        check_vent_speed(Vent(0.0, 0.0, effusion_rate=largest * 1.01, radius=2.0), 1.0, 99.0)
+
+    def surge(t):
+        return 800.0 if t > 5.0 else 1.0
+
+    pulse = Vent(0.0, 0.0, effusion_rate=surge, radius=2.0)
+    check_vent_speed(pulse, 1.0, 99.0)  # no window: a function is not sampled
+    check_vent_speed(pulse, 1.0, 99.0, t0=0.0, t1=4.0)
+    with pytest.raises(ValueError, match="a function of time"):
+        check_vent_speed(pulse, 1.0, 99.0, t0=0.0, t1=10.0)
+
+
+def test_lava_erupting_below_the_solidus_is_refused():
+    from landlab_lava import Thermal
+    from landlab_lava.sph.sources import check_vent_temperature
+
+    cold = Vent(0.0, 0.0, effusion_rate=1.0, temperature=700.0)
+    with pytest.raises(ValueError, match=r"vents\[0\].temperature = 700 degC .* > 980 degC"):
+        check_vent_temperature(cold, Thermal())
+    with pytest.raises(ValueError, match="solidus"):
+        check_vent_temperature(Vent(0.0, 0.0, 1.0, temperature=980.0), Thermal())
+    check_vent_temperature(cold, Thermal(solidus=600.0))
+    check_vent_temperature(cold, None)
+    check_vent_temperature(cold, False)
+
+
+def test_lava_born_solid_tunnels_in_the_explicit_solver_today():
+    """What check_vent_temperature guards against (the lead's call): 700 degC
+    lava under the default solidus stopped a wcsph run with a "tunnelling"
+    instability at its first solidification."""
+    from landlab_lava import LavaFlowInstabilityError, Thermal
+
+    grid = RasterModelGrid((3, 3), xy_spacing=1.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    duration = 3.0 * math.sqrt(1.0 / 9.81)
+    lava = LavaFlow(grid, vents=[Vent(x=1.0, y=1.0, effusion_rate=3.5 / duration,
+                                      temperature=700.0, radius=0.3)],
+                    particle_spacing=1.0, rheology=Newtonian(1e3), thermal=Thermal(),
+                    method="wcsph")
+    try:
+        lava.run_one_step(duration)
+    except ValueError as error:  # refused, once the component checks
+        assert "vents[0].temperature" in str(error)
+    except LavaFlowInstabilityError as error:
+        assert "tunnelling" in str(error)
+        pytest.xfail("needs the lead's call of check_vent_temperature in lava_flow.py")

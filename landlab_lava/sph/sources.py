@@ -22,6 +22,11 @@ the allowed range):
 
 - :func:`check_vent_disc`: every emission site of a vent's disc lies over an
   open core node (not a wall, an exit or off the grid);
+- :func:`check_vent_temperature`: with heat transfer on, lava erupts above
+  the solidus (lava born solid turns into ground at once, under the liquid
+  beside it);
+- :func:`check_vent_speed`: with the explicit method, lava leaves the vent
+  well below the numerical sound speed (:data:`MAX_VENT_MACH`);
 - :func:`check_emission`: the particles the vents would erupt over a run fit
   in memory (:data:`BYTES_PER_PARTICLE`, :func:`memory_budget`); emitting a
   step's particles checks the same bound.
@@ -47,6 +52,12 @@ CLEARANCE = 0.9
 BYTES_PER_PARTICLE = 4096
 #: The share of the machine's physical memory the particles of a run may take.
 MEMORY_SHARE = 0.5
+#: Largest speed at which lava may leave a vent, as a share of the explicit
+#: method's sound speed: weakly compressible SPH holds at Mach numbers up to
+#: about 0.1 (density errors ~1 %); faster, new particles are born onto the
+#: ones above them faster than pressure can lift those, and the pile tunnels
+#: through the ground.
+MAX_VENT_MACH = 0.1
 
 
 def _check_number(name, value, low=None, allow_equal=True, unit=""):
@@ -504,3 +515,101 @@ def check_vent_disc(x, y, radius, spacing, kind, x0, y0, dx, dy, label="vents[0]
         f"{name} = {shown} reaches over {' and '.join(where)}: {int(bad.sum())} of its "
         f"{bad.size} emission sites (particle spacing {spacing:g} m) are not over open "
         f"core nodes; {advice}")
+
+
+def vent_area(radius, spacing):
+    """The area (m2) a vent's emission sites cover: one ``spacing**2``
+    square per site (:func:`vent_sites`)."""
+    return vent_sites(0.0, 0.0, float(spacing if radius is None else radius),
+                      float(spacing))[0].size * float(spacing) ** 2
+
+
+def check_vent_speed(vent, spacing, sound_speed, method="wcsph", label="vents[0]",
+                     t0=None, t1=None):
+    """Refuse, for the explicit method, a vent whose lava would leave it at
+    more than :data:`MAX_VENT_MACH` of the sound speed: ``Q / A``, ``A`` the
+    area of its emission sites (:func:`vent_area`).
+
+    A rate that is a function of time is checked at its largest over
+    ``[t0, t1]`` (sampled), if given; a constant one always.
+
+    Raises
+    ------
+    ValueError
+        Naming ``<label>.effusion_rate`` and the largest rate allowed, and the
+        other ways out (a wider ``radius``, a higher ``sound_speed``, the
+        implicit method).
+
+    Examples
+    --------
+    >>> from landlab_lava.sph.sources import Vent, check_vent_speed
+    >>> check_vent_speed(Vent(0.0, 0.0, effusion_rate=8.0, radius=2.0), 1.0, 99.0)
+    >>> check_vent_speed(Vent(0.0, 0.0, effusion_rate=800.0, radius=2.0), 1.0, 99.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: vents[0].effusion_rate = 800 m3/s leaves the vent's 13 m2 at 61.5 m/s, 0.62 of the sound speed 99 m/s, where the explicit method (wcsph) breaks down (at most 0.1 of it): effusion_rate must be <= 129 m3/s here; or widen radius, raise sound_speed, or use method='implicit'
+    """
+    if method != "wcsph" or sound_speed is None:
+        return
+    if callable(vent.effusion_rate):
+        if t0 is None or t1 is None:
+            return
+        a, b = max(t0, vent.start), min(t1, vent.stop)
+        if b <= a:
+            return
+        t = np.linspace(a, b, 257)
+        t[-1] = np.nextafter(b, a)
+        rate = max(vent.rate(float(ti)) for ti in t)
+        shown = f"a function of time (at most {rate:.3g} m3/s)"
+    else:
+        rate = vent.effusion_rate
+        shown = f"{rate:g} m3/s"
+    area = vent_area(vent.radius, spacing)
+    speed = rate / area
+    if speed <= MAX_VENT_MACH * sound_speed:
+        return
+    raise ValueError(
+        f"{label}.effusion_rate = {shown} leaves the vent's {area:.3g} m2 at "
+        f"{speed:.3g} m/s, {speed / sound_speed:.2g} of the sound speed "
+        f"{sound_speed:.3g} m/s, where the explicit method (wcsph) breaks down (at most "
+        f"{MAX_VENT_MACH:g} of it): effusion_rate must be <= "
+        f"{MAX_VENT_MACH * sound_speed * area:.3g} m3/s here; or widen radius, raise "
+        "sound_speed, or use method='implicit'")
+
+
+def check_vent_temperature(vent, thermal, label="vents[0]"):
+    """Refuse a vent that erupts at or below the solidus of ``thermal``.
+
+    Lava born below its solidus is solid at once: the explicit solver then
+    adds it to the ground under the liquid particles next to it, which end
+    the step below the raised ground (a "tunnelling" instability at the
+    first solidification, seen in the property tests with 700 degC lava and
+    the default solidus of 980 degC). With ``thermal`` None or False nothing
+    solidifies and nothing is checked.
+
+    Raises
+    ------
+    ValueError
+        Naming ``<label>.temperature`` and the allowed range.
+
+    Examples
+    --------
+    >>> from landlab_lava import Thermal, Vent
+    >>> from landlab_lava.sph.sources import check_vent_temperature
+    >>> check_vent_temperature(Vent(0.0, 0.0, 1.0, temperature=1150.0), Thermal())
+    >>> check_vent_temperature(Vent(0.0, 0.0, 1.0, temperature=700.0), Thermal())
+    Traceback (most recent call last):
+    ...
+    ValueError: vents[0].temperature = 700 degC is at or below the solidus of thermal (980 degC): the lava would erupt solid; temperature must be > 980 degC, or lower Thermal(solidus=...), or thermal=False
+    """
+    if thermal is None or thermal is False or thermal is True:
+        solidus = None if thermal is not True else __import__(
+            "landlab_lava.thermal", fromlist=["Thermal"]).Thermal().solidus
+    else:
+        solidus = thermal.solidus
+    if solidus is None or vent.temperature > solidus:
+        return
+    raise ValueError(
+        f"{label}.temperature = {vent.temperature:g} degC is at or below the solidus of "
+        f"thermal ({solidus:g} degC): the lava would erupt solid; temperature must be > "
+        f"{solidus:g} degC, or lower Thermal(solidus=...), or thermal=False")
