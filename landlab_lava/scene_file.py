@@ -494,13 +494,20 @@ def _load_vents(file, entries, grid, crater):
     return vents
 
 
-def _check_vents_before_work(file, entries, vents, grid, lava_flow, duration):
-    """Each vent's disc over open core nodes, and the particles the vents
-    erupt over the run within memory: SceneErrors naming the vent's key."""
-    from .components.lava_flow import LavaFlow
-    from .sph.sources import check_emission, check_vent_disc
+def _check_vents_before_work(file, entries, vents, grid, lava_flow, duration,
+                             thermal=False):
+    """Each vent's disc over open core nodes, its lava above the solidus and
+    (explicit method) well below the sound speed, and the particles the
+    vents erupt over the run within memory: SceneErrors naming the key."""
+    from .components.lava_flow import DEFAULT_THICKNESS_IN_SPACINGS, LavaFlow
+    from .sph.sources import (check_emission, check_vent_disc, check_vent_speed,
+                              check_vent_temperature)
 
     spacing = lava_flow.get("particle_spacing") or min(grid.dx, grid.dy)
+    gravity = lava_flow.get("gravity", 9.81)
+    sound_speed = lava_flow.get("sound_speed") or LavaFlow._sound_speed_for(
+        DEFAULT_THICKNESS_IN_SPACINGS * spacing, gravity)
+    method = lava_flow.get("method", "wcsph")
     kinds = LavaFlow._node_kinds(grid).reshape(grid.shape)
     for k, vent in enumerate(vents):
         label = f"[[vents]] #{k + 1}"
@@ -513,6 +520,14 @@ def _check_vents_before_work(file, entries, vents, grid, lava_flow, duration):
             if vent.radius is None:
                 message += f" (give {label} radius)"
             raise SceneError(f"{file}: {message}") from None
+        for check in (lambda: check_vent_temperature(vent, thermal, label),
+                      lambda: check_vent_speed(vent, spacing, sound_speed, method, label,
+                                               0.0, duration)):
+            try:
+                check()
+            except ValueError as error:
+                message = str(error).replace(f"{label}.", f"{label} ", 1)
+                raise SceneError(f"{file}: {message}") from None
     try:
         check_emission(vents, spacing, 0.0, duration)
     except ValueError as error:
@@ -693,7 +708,8 @@ def load_scene(path):
         for key in ("x", "y"):
             if key in block:
                 block[key] = _position(table, key, grid, crater)
-    _check_vents_before_work(file, data.get("vents", []), vents, grid, kwargs, duration)
+    _check_vents_before_work(file, data.get("vents", []), vents, grid, kwargs, duration,
+                             thermal)
     settings = RunSettings(scene=path, title=title, duration=duration,
                            output_interval=interval, output=output, particles=particles)
     return {"grid": grid, "vents": vents, "rheology": rheology, "rheology_law": law,

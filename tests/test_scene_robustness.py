@@ -90,7 +90,8 @@ def test_a_vent_disc_over_the_grid_edge_is_refused(tmp_path, capsys):
 
 
 def test_an_effusion_rate_beyond_memory_is_refused_before_the_run(tmp_path, capsys):
-    text = _SCENE.replace("effusion_rate = 8.0", "effusion_rate = 1.0e12")
+    text = _SCENE.replace("effusion_rate = 8.0", "effusion_rate = 1.0e12").replace(
+        "[run]\n", '[run]\nmethod = "implicit"\n')  # (wcsph refuses its speed first)
     status, err, wall = _run(tmp_path, text, capsys)
     assert status != 0
     assert err.startswith("landlab-lava: error: bad.toml: [[vents]] #1 effusion_rate = "
@@ -98,3 +99,28 @@ def test_an_effusion_rate_beyond_memory_is_refused_before_the_run(tmp_path, caps
     assert "effusion_rate must be <= " in err
     assert wall < 10.0
     assert not (tmp_path / "scenes" / "out").exists()
+
+
+def test_a_vent_below_the_solidus_or_too_fast_is_refused(tmp_path, capsys):
+    text = _SCENE.replace("temperature = 1150.0", "temperature = 700.0")
+    status, err, _ = _run(tmp_path, text, capsys)
+    assert status != 0
+    assert err.startswith("landlab-lava: error: bad.toml: [[vents]] #1 temperature = 700 degC")
+    text = _SCENE.replace("effusion_rate = 8.0", "effusion_rate = 5000.0")
+    status, err, _ = _run(tmp_path, text, capsys)
+    assert status != 0
+    assert err.startswith("landlab-lava: error: bad.toml: [[vents]] #1 effusion_rate = "
+                          "5000 m3/s leaves the vent's 13 m2")
+    text = _SCENE.replace("effusion_rate = 8.0", "effusion_rate = 5000.0").replace(
+        "[run]\n", '[run]\nmethod = "implicit"\n')
+    assert "vents" not in load_scene_error(tmp_path, text)
+
+
+def load_scene_error(tmp_path, text):
+    path = tmp_path / "ok.toml"
+    path.write_text(text)
+    try:
+        load_scene(path)
+    except ValueError as error:
+        return str(error)
+    return ""
