@@ -12,7 +12,13 @@ demo
 run SCENE.toml
     Run a scene file (:mod:`landlab_lava.scene_file`) with a progress bar,
     writing the netCDF time series (:mod:`landlab_lava.io.netcdf`) every
-    output interval and PNG maps of the last slice at the end.
+    output interval and PNG maps of the last slice at the end. The output
+    folder is locked while the run writes to it (a second run is refused,
+    a lock left by a dead run is replaced); the outputs of an earlier run
+    are replaced only with ``--overwrite``. Ctrl-C (or SIGTERM) finishes the
+    step, writes a checkpoint and the slice of that moment, and prints the
+    command that continues the run: ``run SCENE.toml --resume`` (see
+    :mod:`landlab_lava.io.safety`).
 render OUTPUT.nc
     Draw PNG maps of the last slice of a time series and a GIF of the lava
     thickness over time, next to the file. With ``--skin``: 3D frames of the
@@ -350,7 +356,7 @@ def run_demo(args, out=None):
         for name, info in LavaFlow._info.items()
         if info.get("mapping", "node") == "node" and name in grid.at_node
     ]
-    nc_path = write_fields_netcdf(
+    nc_path = _writing(output_dir / DEMO_NETCDF, write_fields_netcdf,
         grid,
         output_dir / DEMO_NETCDF,
         names,
@@ -362,7 +368,7 @@ def run_demo(args, out=None):
         },
     )
     png_path = output_dir / DEMO_MAP
-    plot_lava_map(
+    _writing(png_path, plot_lava_map,
         grid,
         "lava__thickness",
         path=png_path,
@@ -382,6 +388,19 @@ def run_demo(args, out=None):
         file=out,
     )
     return 0
+
+
+def _writing(target, write, *args, **kwargs):
+    """``write(*args, **kwargs)``; a failure to write (disk full, no
+    permission) becomes one OutputError naming ``target``."""
+    from landlab_lava.io.netcdf import OutputError, _describe_failure
+
+    try:
+        return write(*args, **kwargs)
+    except OutputError:
+        raise
+    except (OSError, RuntimeError) as error:
+        raise OutputError(_describe_failure(target, error)) from None
 
 
 class _Progress:
