@@ -602,11 +602,11 @@ def check_vent_temperature(vent, thermal, label="vents[0]"):
     ...
     ValueError: vents[0].temperature = 700 degC is at or below the solidus of thermal (980 degC): the lava would erupt solid; temperature must be > 980 degC, or lower Thermal(solidus=...), or thermal=False
     """
-    if thermal is None or thermal is False or thermal is True:
-        solidus = None if thermal is not True else __import__(
-            "landlab_lava.thermal", fromlist=["Thermal"]).Thermal().solidus
-    else:
-        solidus = thermal.solidus
+    if thermal is True:
+        from ..thermal import Thermal
+
+        thermal = Thermal()
+    solidus = None if thermal is None or thermal is False else thermal.solidus
     if solidus is None or vent.temperature > solidus:
         return
     raise ValueError(
