@@ -12,7 +12,13 @@ demo
 run SCENE.toml
     Run a scene file (:mod:`landlab_lava.scenes.files`) with a progress bar,
     writing the netCDF time series (:mod:`landlab_lava.io.netcdf`) every
-    output interval and PNG maps of the last slice at the end.
+    output interval and PNG maps of the last slice at the end. The output
+    folder is locked while the run writes to it (a second run is refused,
+    a lock left by a dead run is replaced); the outputs of an earlier run
+    are replaced only with ``--overwrite``. Ctrl-C (or SIGTERM) finishes the
+    step, writes a checkpoint and the slice of that moment, and prints the
+    command that continues the run: ``run SCENE.toml --resume`` (see
+    :mod:`landlab_lava.io.safety`).
 render OUTPUT.nc
     Draw PNG maps of the last slice of a time series and a GIF of the lava
     thickness over time, next to the file. With ``--skin``: 3D frames of the
@@ -219,6 +225,7 @@ def build_parser():
         "--no-progress", action="store_true", help="do not show the progress bar"
     )
     run.add_argument("--no-maps", action="store_true", help="do not draw the PNG maps")
+    _add_safety_options(run)
     run.add_argument(
         "--no-gis", action="store_true",
         help="do not write the GIS products (GeoTIFFs and the inundation GeoJSON)")
@@ -474,7 +481,7 @@ def run_demo(args, out=None):
         for name, info in LavaFlow._info.items()
         if info.get("mapping", "node") == "node" and name in grid.at_node
     ]
-    nc_path = write_fields_netcdf(
+    nc_path = _writing(output_dir / DEMO_NETCDF, write_fields_netcdf,
         grid,
         output_dir / DEMO_NETCDF,
         names,
@@ -486,7 +493,7 @@ def run_demo(args, out=None):
         },
     )
     png_path = output_dir / DEMO_MAP
-    plot_lava_map(
+    _writing(png_path, plot_lava_map,
         grid,
         "lava__thickness",
         path=png_path,
@@ -506,6 +513,19 @@ def run_demo(args, out=None):
         file=out,
     )
     return 0
+
+
+def _writing(target, write, *args, **kwargs):
+    """``write(*args, **kwargs)``; a failure to write (disk full, no
+    permission) becomes one OutputError naming ``target``."""
+    from landlab_lava.io.netcdf import OutputError, _describe_failure
+
+    try:
+        return write(*args, **kwargs)
+    except OutputError:
+        raise
+    except (OSError, RuntimeError) as error:
+        raise OutputError(_describe_failure(target, error)) from None
 
 
 class _Progress:
@@ -559,31 +579,106 @@ def _set_threads(n):
     numba.set_num_threads(n)
 
 
+def _add_safety_options(run):
+    """``--overwrite`` and ``--resume`` of ``run``."""
+    group = run.add_mutually_exclusive_group()
+    group.add_argument(
+        "--overwrite", action="store_true",
+        help="replace the outputs of an earlier run, and take the output folder over "
+             "even from a run still writing there")
+    group.add_argument(
+        "--resume", action="store_true",
+        help="continue the run that an interrupt (Ctrl-C, SIGTERM) stopped, from its "
+             "checkpoint beside the output, to the same end as an uninterrupted run")
+
+
+class _Interrupted(Exception):
+    """Raised between two steps when a stop was asked for."""
+
+
+def _resume_command(args):
+    import shlex
+
+    words = [PROG, "run", str(args.scene), "--resume"]
+    if args.output is not None:
+        words += ["--output", str(args.output)]
+    if getattr(args, "threads", None) is not None:
+        words += ["--threads", str(args.threads)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def _open_run(args, settings, output, grid, lava, resume_point, series_attrs):
+    """The lava flow and the writer of a new run, or of one resumed."""
+    from landlab_lava.io.netcdf import NetCDFWriter, sibling_paths
+
+    paths = sibling_paths(output)
+    if args.resume:
+        if not resume_point.exists():
+            raise CLIError(
+                f"--resume: no checkpoint {str(resume_point.checkpoint)!r} to resume from "
+                "(the run finished, or was never interrupted with Ctrl-C or SIGTERM)")
+        resume_point.load_record(args.scene)
+        from landlab_lava.scenes.files import load_scene
+
+        LavaFlow = _import_solver()[0]
+        grid = load_scene(args.scene)["grid"]
+        try:
+            lava = LavaFlow.from_checkpoint(grid, resume_point.checkpoint)
+        except (OSError, EOFError, ValueError) as error:
+            raise CLIError(f"--resume: cannot read the checkpoint "
+                           f"{str(resume_point.checkpoint)!r} ({error})") from error
+        writer = NetCDFWriter.reopen(output, grid, attrs=series_attrs)
+        return grid, lava, writer
+    existing = [p for p in (*paths.values(), *resume_point.paths) if p.exists()]
+    if existing and not args.overwrite:
+        hint = " or --resume to continue it" if resume_point.exists() else ""
+        raise CLIError(f"output: {str(existing[0])!r} exists from an earlier run; pass "
+                       f"--overwrite to replace it{hint}, or write elsewhere (--output)")
+    resume_point.remove()
+    writer = NetCDFWriter(output, grid, particles=settings.particles, attrs=series_attrs,
+                          start_date=getattr(settings, "start_date", None))
+    return grid, lava, writer
+
+
 def run_scene(args, out=None):
     """Run the ``run`` subcommand: a scene file, its time series and maps.
+
+    The output folder is locked for the run (``.landlab-lava.lock``); the
+    outputs of an earlier run are replaced only with ``--overwrite``. The
+    first SIGINT (Ctrl-C) or SIGTERM lets the step end, then writes a
+    checkpoint and a last slice and prints the command that resumes
+    (``--resume``); the exit status is then 130.
 
     Parameters
     ----------
     args : argparse.Namespace
-        ``scene``, ``output`` (or None), ``no_progress``, ``no_maps`` and
-        ``threads`` (or None).
+        ``scene``, ``output`` (or None), ``no_progress``, ``no_maps``,
+        ``threads`` (or None), ``overwrite`` and ``resume``.
     out : file, optional
         Where the report goes; by default ``sys.stdout``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        The exit status, 0 (130 when stopped by a signal).
     """
-    from landlab_lava.io.netcdf import NetCDFWriter
+    from landlab_lava.io.maps import remove_stale_temporaries
+    from landlab_lava.io.netcdf import OutputError, sibling_paths
+    from landlab_lava.io.safety import (OutputLock, ResumePoint, StopRequest,
+                                        stray_checkpoint_files)
     from landlab_lava.io.series_maps import render_maps
-    from landlab_lava.scenes.files import build_scene
+    from landlab_lava.scenes.files import build_scene, load_scene
 
     out = sys.stdout if out is None else out
     start = time.perf_counter()
     if getattr(args, "threads", None) is not None:
         _set_threads(args.threads)
-    grid, lava, settings = build_scene(args.scene)
+    args.overwrite = getattr(args, "overwrite", False)
+    args.resume = getattr(args, "resume", False)
+    if args.resume:
+        grid, lava, settings = None, None, load_scene(args.scene)["settings"]
+    else:
+        grid, lava, settings = build_scene(args.scene)
     output = Path(args.output) if args.output is not None else settings.output
     if output.suffix != ".nc":
         raise CLIError(f"--output: expected a path ending in .nc, got {str(output)!r}")
@@ -592,34 +687,73 @@ def run_scene(args, out=None):
     except OSError as error:
         raise CLIError(f"output: cannot create {str(output.parent)!r}: {error.strerror}") from error
 
-    writer = NetCDFWriter(
-        output, grid, particles=settings.particles,
-        attrs={"title": settings.title, "scene_file": settings.scene.name,
-               "history": f"{PROG} run {settings.scene.name}"},
-        start_date=getattr(settings, "start_date", None),
-    )
-    announce_compilation()
-    times = settings.output_times
-    progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
-    try:
-        with writer:
-            writer.write(lava)
-            for target in times[1:]:
-                lava.run_one_step(target - lava.time, progress=progress)
-                writer.write(lava)
-                progress.refresh()
-    finally:
-        progress.close()
-    run_wall = time.perf_counter() - start
+    resume_point = ResumePoint(output)
+    series_attrs = {"title": settings.title, "scene_file": settings.scene.name,
+                    "history": f"{PROG} run {settings.scene.name}"}
+    lock = OutputLock(output.parent, overwrite=args.overwrite,
+                      warn=lambda message: print(f"{PROG}: {message}", file=sys.stderr),
+                      command=" ".join([PROG, "run", str(args.scene)]))
+    with lock:
+        # strays of runs killed here before (the lock says none is running)
+        remove_stale_temporaries([*sibling_paths(output).values(), *resume_point.paths],
+                                 any_owner=True)
+        for stray in stray_checkpoint_files(output.parent):
+            stray.unlink()
+        grid, lava, writer = _open_run(args, settings, output, grid, lava, resume_point,
+                                       series_attrs)
+        announce_compilation()
+        times = [t for t in settings.output_times
+                 if writer.n_slices == 0 or t > lava.time * (1.0 + 1e-12) + 1e-12]
+        progress = _Progress(lava, settings.duration, settings.scene.stem, args.no_progress)
+        stop = StopRequest(f"{PROG}: stopping after this step, then writing a checkpoint "
+                           "(interrupt again to stop at once)")
 
-    written = [writer.path]
-    if writer.final_path is not None:
-        written.append(writer.final_path)
-    if writer.particles_path is not None:
-        written.append(writer.particles_path)
-    if not args.no_maps:
-        written += render_maps(writer.path)
-    written += _write_gis(grid, writer.path, settings, args)
+        def step_done(solver=None):
+            progress(solver)
+            if stop.requested:
+                raise _Interrupted
+
+        interrupted = False
+        try:
+            with writer, stop:
+                try:
+                    if writer.n_slices == 0:
+                        writer.write(lava)
+                        times = times[1:]
+                    for target in times:
+                        if stop.requested:
+                            raise _Interrupted
+                        lava.run_one_step(target - lava.time, progress=step_done)
+                        writer.write(lava)
+                        progress.refresh()
+                except _Interrupted:
+                    interrupted = True
+                    _stop_cleanly(lava, writer, resume_point, args.scene)
+        finally:
+            progress.close()
+        run_wall = time.perf_counter() - start
+        if interrupted:
+            print(f"{PROG}: stopped at t = {lava.time:g} s of {settings.duration:g} s; "
+                  f"wrote {resume_point.checkpoint}; resume with:", file=sys.stderr)
+            print(f"  {_resume_command(args)}", file=sys.stderr)
+            return 130
+        resume_point.remove()  # the run is complete
+
+        written = [writer.path]
+        if writer.final_path is not None:
+            written.append(writer.final_path)
+        if writer.particles_path is not None:
+            written.append(writer.particles_path)
+        if not args.no_maps:
+            try:
+                written += render_maps(writer.path)
+            except OSError as error:
+                from landlab_lava.io.netcdf import _describe_failure
+
+                raise OutputError(_describe_failure(
+                    getattr(error, "filename", None) or writer.path.parent / "maps",
+                    error)) from None
+        written += _write_gis(grid, writer.path, settings, args)
     wall = time.perf_counter() - start
     stats = lava.stats
     for path in written:
@@ -696,6 +830,21 @@ def run_warmup(args, out=None):
     print(f"{cached} of {total} kernels cached; warm-up took "
           f"{time.perf_counter() - start:.1f} s", file=out)
     return 0
+
+
+def _stop_cleanly(lava, writer, resume_point, scene):
+    """After a stop request, between two steps: the checkpoint first (the
+    state exactly as an uninterrupted run has it there), then a last slice
+    of the fields now."""
+    try:
+        resume_point.save(lava, scene, writer.n_slices)
+    except OSError as error:
+        from landlab_lava.io.netcdf import OutputError, _describe_failure
+
+        raise OutputError(_describe_failure(resume_point.checkpoint, error)) from None
+    if writer._last_time is None or lava.time > writer._last_time:
+        lava.run_one_step(0.0)  # the node fields of the state now
+        writer.write(lava)
 
 
 def run_render(args, out=None):

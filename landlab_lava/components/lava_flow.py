@@ -14,6 +14,11 @@ from landlab.grid.nodestatus import NodeStatus
 from ..methods import METHODS, method_class
 from ..methods import auto
 from ..methods.base import TerrainView
+from ..methods.sph.emission import (check_emission, check_vent_disc, check_vent_speed,
+                                    check_vent_temperature)
+from ..methods.sph.pipeline import (DEFAULT_THICKNESS_IN_SPACINGS, automatic_sound_speed,
+                                    node_kinds)
+from ..methods.sph.stability import check_sound_speed
 from ..params.checks import check_number
 from ..params.rheology import VFT, rheology_from_spec
 from ..params.thermal import Thermal
@@ -82,7 +87,7 @@ class LavaFlow(Component):
         own speed, ``dt <= 0.4 h / |v|max``; for viscous lava (about
         1e3 Pa s and up) it takes far fewer steps.
         ``"auto"``: chosen at the first step from the scene by
-        :func:`~landlab_lava.sph.scheme.choose_method` (the implicit method
+        :func:`~landlab_lava.methods.auto.choose_method` (the implicit method
         when its expected step is more than 100 times the explicit one);
         ``stats["method"]`` and ``stats["method_reason"]`` say what was
         chosen and why.
@@ -275,6 +280,19 @@ class LavaFlow(Component):
             check_vent_position(grid, vent, f"vents[{k}]")
         if not isinstance(update_topography, bool):
             raise ValueError(f"update_topography must be True or False, got {update_topography!r}")
+        for k, vent in enumerate(vents):
+            check_vent_temperature(vent, thermal, f"vents[{k}]")
+        if method != "sheet":
+            # particles are born on a lattice over the vent's whole disc, and
+            # (explicit method) must leave it well below the sound speed
+            kinds = node_kinds(grid.status_at_node).reshape(grid.shape)
+            c = sound_speed if sound_speed is not None else automatic_sound_speed(
+                DEFAULT_THICKNESS_IN_SPACINGS * particle_spacing, gravity)
+            for k, vent in enumerate(vents):
+                check_vent_disc(vent.x, vent.y, vent.radius, particle_spacing, kinds,
+                                float(grid.x_of_node[0]), float(grid.y_of_node[0]),
+                                grid.dx, grid.dy, label=f"vents[{k}]")
+                check_vent_speed(vent, particle_spacing, c, method, f"vents[{k}]")
 
         self._settings = dict(
             vents=vents, particle_spacing=spacing_asked, density=density,
@@ -319,7 +337,11 @@ class LavaFlow(Component):
         grid = self._grid
         elevation = np.asarray(grid.at_node["topographic__elevation"], dtype=float)
         if self._update_topography:
-            elevation = elevation - self._deposited
+            written = getattr(self, "_written", None)
+            if written is not None and np.array_equal(elevation, written[0]):
+                elevation = written[1]  # as this component left it: exactly its bare ground
+            else:
+                elevation = elevation - self._deposited
         return TerrainView(elevation.reshape(grid.shape),
                            np.asarray(grid.status_at_node).reshape(grid.shape),
                            (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
@@ -348,6 +370,10 @@ class LavaFlow(Component):
         temperature = check_number("temperature", temperature, "degC", low=-273.15,
                                    strict=True)
         self._method.set_terrain(self._terrain_view())
+        if self._method.name != "sheet" and self._settings["sound_speed"] is not None:
+            check_sound_speed(self._settings["sound_speed"],
+                              height if box is None else box[2], self._settings["gravity"],
+                              self._method_name)
         grid = self._grid
         xmin, xmax = grid.x_of_node[0] - 0.5 * grid.dx, grid.x_of_node[-1] + 0.5 * grid.dx
         ymin, ymax = grid.y_of_node[0] - 0.5 * grid.dy, grid.y_of_node[-1] + 0.5 * grid.dy
@@ -401,6 +427,14 @@ class LavaFlow(Component):
             raise ValueError(f"progress must be a callable or None, got {progress!r}")
         if dt == 0:
             return
+        if self._method.name != "sheet":
+            vents = self._settings["vents"]
+            check_emission(vents, self._particle_spacing, self.time, self.time + dt,
+                           self.stats["n_particles"])
+            if self._method_name == "wcsph":
+                for k, vent in enumerate(vents):
+                    check_vent_speed(vent, self._particle_spacing, self._method.sound_speed,
+                                     "wcsph", f"vents[{k}]", self.time, self.time + dt)
         self._method.set_terrain(self._terrain_view())
         if self._method_name == "auto":
             method, reason = auto.settle(
@@ -425,8 +459,10 @@ class LavaFlow(Component):
         arrival[new] = self._method.time
         if self._update_topography:
             solid = fields["lava_deposit__thickness"]
+            bare = self._terrain_view().elevation.ravel().copy()
             at["topographic__elevation"] += solid - self._deposited
             self._deposited = solid.copy()
+            self._written = (np.array(at["topographic__elevation"]), bare)
 
     # --------------------------------------------------------- checkpoints
     #: The layout of the state in a checkpoint file (the file format itself is

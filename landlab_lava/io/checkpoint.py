@@ -193,9 +193,13 @@ def write_checkpoint(path, state):
     members = {_META: _text_array(json.dumps(meta)),
                _TREE: np.frombuffer(tree_bytes, dtype=np.uint8)}
     members.update({f"a{k}": a for k, a in enumerate(arrays)})
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    # a hidden name carrying this process's id: a rerun removes what a
+    # killed writer left (io.maps.remove_stale_temporaries)
+    from .maps import _temporary_sibling
+
+    tmp = _temporary_sibling(path)
     try:
-        with os.fdopen(fd, "wb") as stream:
+        with open(tmp, "xb") as stream:
             with zipfile.ZipFile(stream, "w", compression=zipfile.ZIP_DEFLATED,
                                  allowZip64=True) as archive:
                 for name, array in members.items():

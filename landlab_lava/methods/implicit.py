@@ -84,7 +84,8 @@ class Implicit(SPHMethod):
     :class:`~.sph.pipeline.SPHMethod` for the parameters."""
 
     name = "implicit"
-    density_advice = "take a smaller step (the pressure solve left this compression)"
+    def density_advice(self, compression, safe_step):
+        return "take a smaller step (the pressure solve left this compression)", safe_step
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

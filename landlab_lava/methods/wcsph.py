@@ -26,6 +26,7 @@ from .sph.bundles import PairTerms
 from .sph.integrate import stable_step, step_limits
 from .sph.passes import interaction_rates
 from .sph.pipeline import SPHMethod
+from .sph.stability import density_error_advice
 from .sph.terms.pressure import state_equation
 
 #: Default density-diffusion coefficient of delta-SPH.
@@ -47,7 +48,9 @@ class WCSPH(SPHMethod):
     """
 
     name = "wcsph"
-    density_advice = "raise sound_speed (the lava is thicker or faster than it allows)"
+    def density_advice(self, compression, safe_step):
+        # a smaller step cannot help a sound speed too low for the lava
+        return density_error_advice(compression, self.sound_speed), None
 
     def __init__(self, *args, delta=DELTA, artificial_viscosity=ARTIFICIAL_VISCOSITY,
                  **kwargs):

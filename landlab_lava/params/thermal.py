@@ -1,7 +1,4 @@
 """Heat-transfer parameters of a lava flow."""
-import math
-import numbers
-
 import numpy as np
 
 from .checks import check_number

@@ -39,6 +39,7 @@ from .integrate import integrate
 from .kernels import SMOOTHING_RATIO
 from .material import CrustStrength, material_for
 from .particles import Particles
+from .stability import MAX_COMPRESSION
 from .terms.surface import detect_surface
 from .terms.surface_exchange import RADIATIVE, STORA1999, Exchange, boundary_heat_rate
 
@@ -48,11 +49,6 @@ SURFACE_INTERVAL = 10
 #: threads of a parallel loop costs more than the loop, and far more on a
 #: machine whose cores are busy with other work.
 SERIAL_BELOW = 1000
-#: Compression ``rho / rho0 - 1`` that stops a run. Weakly compressible SPH
-#: aims at ~1 %; impacts of thin, nearly inviscid sheets reach ~v/c ~ 10 %
-#: transiently without harm; beyond 20 % the state equation is meaningless.
-#: (Expansion is harmless: pressure is clipped at zero.)
-MAX_COMPRESSION = 0.2
 #: The automatic sound speed is this many times ``sqrt(2 g H)``, which keeps
 #: the hydrostatic compression ``g H / c^2`` of a layer ``H`` thick at 0.5 %.
 MACH_FACTOR = 10.0
@@ -383,8 +379,10 @@ class SPHMethod(LavaMethod):
         drop = max(top - self.lowest_ground, self.h)
         return 2.0 * math.sqrt(2.0 * self.gravity * drop)
 
-    #: What to do about too much compression, in this method's words.
-    density_advice = ""
+    def density_advice(self, compression, safe_step):
+        """What to do about too much compression, in this method's words,
+        and the step that would have held (``None`` where no step helps)."""
+        raise NotImplementedError
 
     def check_state(self, v_max, compression, finite, safe_step):
         """Stop the run, before anything is integrated, where the state broke
@@ -395,10 +393,11 @@ class SPHMethod(LavaMethod):
                 "a particle's position, velocity, density or temperature is NaN or "
                 "infinite", safe_step)
         if compression > MAX_COMPRESSION:
+            advice, step = self.density_advice(compression, safe_step)
             raise LavaFlowInstabilityError(
                 "density error", self.steps, self.time,
-                f"rho/rho0 - 1 reached {compression:.3g} > {MAX_COMPRESSION}: "
-                + self.density_advice, safe_step)
+                f"rho/rho0 - 1 reached {compression:.3g} > {MAX_COMPRESSION}: " + advice,
+                step)
         bound = self.energy_speed_bound()
         if v_max > bound:
             raise LavaFlowInstabilityError(
