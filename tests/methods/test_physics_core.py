@@ -172,13 +172,16 @@ def test_speed_above_the_sound_speed_stops_the_run():
     np.testing.assert_array_equal(grid.at_node["lava__thickness"], before)
 
 
-def test_compression_stops_the_run():
-    from landlab_lava import LavaFlowInstabilityError
-
+def test_a_sound_speed_too_low_for_the_lava_is_refused_before_any_work():
+    """0.5 m/s under 0.6 m of lava compresses it by g H / c^2 = 24 at rest:
+    it used to stop the run with a density error advising a smaller step
+    (which cannot help); add_lava now refuses it, naming sound_speed and the
+    least that holds. (A density error at run time is tested by injection in
+    tests/methods/test_implicit.py, for both SPH methods.)"""
     grid = RasterModelGrid((10, 10), xy_spacing=0.2)
     grid.add_zeros("topographic__elevation", at="node")
     lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(1e3), thermal=False,
                     sound_speed=0.5)
-    lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.6)
-    with pytest.raises(LavaFlowInstabilityError, match="density error"):
-        lava.run_one_step(2.0)
+    with pytest.raises(ValueError, match=r"sound_speed must be >= 5.42 m/s"):
+        lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.6)
+    assert lava.stats["n_particles"] == 0

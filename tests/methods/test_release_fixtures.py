@@ -25,10 +25,16 @@ def fixture():
 def test_same_answers_as_the_release(name, fixture):
     state = release_cases.run_case(name)
     assert int(state["steps"]) == int(fixture[f"{name}/steps"])
-    assert np.array_equal(state["ident"], fixture[f"{name}/ident"])
+    # particles are matched by their lasting identity: their order in memory
+    # (the column grid's) is no part of the answer
+    mine = np.argsort(state["ident"], kind="stable")
+    theirs = np.argsort(fixture[f"{name}/ident"], kind="stable")
+    assert np.array_equal(state["ident"][mine], fixture[f"{name}/ident"][theirs])
     exact = True
     for key, value in state.items():
         old = fixture[f"{name}/{key}"]
+        if key in release_cases.PARTICLE_VARIABLES or key == "ident":
+            value, old = value[mine], old[theirs]
         assert value.shape == old.shape, key
         scale = max(float(np.nanmax(np.abs(old))) if old.size and np.isfinite(old).any()
                     else 0.0, 1e-300)

@@ -235,11 +235,27 @@ def _viscous_diagonal(dt, offsets, neighbours, weights, drag, out):
             out[c, i] = 1.0 + dt * (s + drag[c, i])
 
 
+#: Parallel sums add fixed blocks of this many entries, then the blocks in
+#: order: the same bits whatever the number of threads (a ``prange``
+#: reduction splits the sum where the threads do, which moved implicit runs by
+#: 3e-13 m between 1 and 2 threads).
+REDUCTION_BLOCK = 4096
+
+
 @njit(parallel=True, cache=True)
 def _dot(a, b):
+    """``sum_i a_i . b_i`` over ``(3, n)`` arrays, in fixed blocks."""
+    n = a.shape[1]
+    blocks = (n + REDUCTION_BLOCK - 1) // REDUCTION_BLOCK
+    partial = np.zeros(blocks)
+    for k in prange(blocks):
+        s = 0.0
+        for i in range(k * REDUCTION_BLOCK, min(n, (k + 1) * REDUCTION_BLOCK)):
+            s += a[0, i] * b[0, i] + a[1, i] * b[1, i] + a[2, i] * b[2, i]
+        partial[k] = s
     total = 0.0
-    for i in prange(a.shape[1]):
-        total += a[0, i] * b[0, i] + a[1, i] * b[1, i] + a[2, i] * b[2, i]
+    for k in range(blocks):
+        total += partial[k]
     return total
 
 
@@ -364,11 +380,24 @@ def pressure_diagonal(x, y, z, density, dt, mass, pairs, wall_gradient, out):
 
 @njit(parallel=True, cache=True)
 def density_error(predicted, rest_density):
-    """Mean and largest compression ``max(rho*_i / rho0 - 1, 0)``."""
+    """Mean and largest compression ``max(rho*_i / rho0 - 1, 0)`` (summed in
+    fixed blocks, as :func:`_dot`)."""
+    n = predicted.shape[0]
+    blocks = (n + REDUCTION_BLOCK - 1) // REDUCTION_BLOCK
+    partial = np.zeros(blocks)
+    top = np.zeros(blocks)
+    for k in prange(blocks):
+        s = 0.0
+        m = 0.0
+        for i in range(k * REDUCTION_BLOCK, min(n, (k + 1) * REDUCTION_BLOCK)):
+            error = max(predicted[i] / rest_density - 1.0, 0.0)
+            s += error
+            m = max(m, error)
+        partial[k] = s
+        top[k] = m
     total = 0.0
     largest = 0.0
-    for i in prange(predicted.shape[0]):
-        error = max(predicted[i] / rest_density - 1.0, 0.0)
-        total += error
-        largest = max(largest, error)
-    return total / max(predicted.shape[0], 1), largest
+    for k in range(blocks):
+        total += partial[k]
+        largest = max(largest, top[k])
+    return total / max(n, 1), largest

@@ -186,3 +186,34 @@ def test_window_size_follows_the_lava_not_the_dem():
         grid.build(x + 5.0, y + 5.0, z)
         sizes.append((grid.n_columns, grid.n_cells))
     assert abs(sizes[0][0] - sizes[1][0]) <= sizes[0][0] ** 0.5 * 4 + 4
+
+
+def _implicit_run(threads, monkeypatch):
+    from landlab import RasterModelGrid
+
+    from landlab_lava import LavaFlow
+    from landlab_lava.methods.sph import pipeline
+    from landlab_lava.rheology import Newtonian
+
+    monkeypatch.setattr(pipeline, "SERIAL_BELOW", 0)  # parallel kernels at any size
+    grid = RasterModelGrid((16, 16), xy_spacing=0.1)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=0.05, rheology=Newtonian(1250.0), thermal=True,
+                    method="implicit")
+    lava.add_lava(x=0.75, y=0.75, radius=0.4, height=0.25, temperature=1100.0)
+    with_threads(threads, lava.run_one_step, 1.0)
+    p = lava.particles
+    order = np.argsort(p.particle.values)
+    return {name: p[name].values[order] for name in ("x", "y", "z", "vx", "vy", "vz",
+                                                     "density", "temperature")}
+
+
+@two_threads
+def test_the_implicit_method_is_bitwise_the_same_on_one_and_two_threads(monkeypatch):
+    """Its sums (conjugate gradients' dot products, the density error) add
+    fixed blocks in order: a prange reduction split them where the threads
+    did, and 1 and 2 threads differed by up to 3e-13 m."""
+    one = _implicit_run(1, monkeypatch)
+    two = _implicit_run(2, monkeypatch)
+    for name, values in one.items():
+        assert np.array_equal(values, two[name]), name
