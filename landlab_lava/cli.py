@@ -409,8 +409,8 @@ def run_demo(args, out=None):
 
     out = sys.stdout if out is None else out
 
-    from landlab_lava.io.maps import plot_lava_map, write_fields_netcdf
-    from landlab_lava.io.netcdf import NetCDFWriter
+    from landlab_lava.io.maps import plot_lava_map
+    from landlab_lava.io.netcdf import NetCDFWriter, write_fields_netcdf
     from landlab_lava.scenes import synthetic_volcano
 
     LavaFlow, Vent, VFT, Thermal, Crust = _import_solver()

@@ -9,7 +9,8 @@ from landlab import RasterModelGrid
 
 from landlab_lava import cli
 from landlab_lava.io import maps
-from landlab_lava.io.maps import plot_lava_map, write_fields_netcdf
+from landlab_lava.io.maps import plot_lava_map
+from landlab_lava.io.netcdf import write_fields_netcdf
 from landlab_lava.scenes import synthetic_volcano
 from tiny_scene import tiny_cone_scene  # tests/tiny_scene.py
 

@@ -75,8 +75,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .maps import (FIELD_ATTRS, _coordinates, _field_attrs, _safe_write,
-                   remove_stale_temporaries)
+from .maps import (FIELD_ATTRS, _check_raster, _coordinates, _field_attrs, _node_array,
+                   _safe_write, remove_stale_temporaries)
 
 __all__ = [
     "NetCDFWriter",
@@ -932,3 +932,82 @@ def _series_time(particles_path, k):
             return float(ds["time"].values[k])
     except (OSError, IndexError, KeyError, ValueError):
         return float("nan")
+
+
+def write_fields_netcdf(grid, path, names, attrs=None, *, global_attrs=None):
+    """Write node fields of a raster grid to a netCDF file through xarray.
+
+    Each field becomes a variable on dims ``("y", "x")`` with coordinates
+    ``x`` and ``y`` in metres (node positions) and the attributes ``units``
+    and ``long_name``. The file is written under a temporary name in the
+    same folder and renamed onto ``path``, so a reader never sees a partial
+    file and a failed write leaves nothing behind.
+
+    Parameters
+    ----------
+    grid : landlab.RasterModelGrid
+        The grid whose node fields are written.
+    path : str or os.PathLike
+        The netCDF file to write (replaced if it exists); its folder must
+        exist.
+    names : iterable of str
+        Names of the node fields to write.
+    attrs : dict, optional
+        By field name, a dict with ``units`` and ``long_name``; a Landlab
+        component's ``_info`` works as is (its ``doc`` is the long name).
+        Missing entries come from the units the grid records, then from
+        :data:`FIELD_ATTRS`.
+    global_attrs : dict, optional
+        Extra global attributes of the file (e.g. ``{"time": 60.0}``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ValueError
+        If the grid is not a raster, ``names`` is empty or a name is not a
+        node field.
+
+    Examples
+    --------
+    >>> import tempfile, os, xarray as xr
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_lava.io.netcdf import write_fields_netcdf
+    >>> grid = RasterModelGrid((3, 4), xy_spacing=5.0)
+    >>> _ = grid.add_ones("lava__thickness", at="node")
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     out = write_fields_netcdf(grid, os.path.join(folder, "a.nc"),
+    ...                               ["lava__thickness"])
+    ...     with xr.open_dataset(out) as ds:
+    ...         print(ds["lava__thickness"].dims, ds["lava__thickness"].attrs["units"])
+    ('y', 'x') m
+    """
+    import xarray as xr
+
+    _check_raster(grid)
+    if isinstance(names, str):
+        names = [names]
+    names = list(dict.fromkeys(names))
+    if not names:
+        raise ValueError("names: expected at least one field name")
+
+    x, y = _coordinates(grid)
+    data_vars = {}
+    for name in names:
+        values = _node_array(grid, name)
+        if values.dtype == bool:
+            values = values.astype(np.int8)
+        data_vars[name] = xr.Variable(("y", "x"), np.array(values), _field_attrs(grid, name, attrs))
+
+    ds = xr.Dataset(
+        data_vars,
+        coords={
+            "x": ("x", x, {"units": "m", "long_name": "x of node", "axis": "X"}),
+            "y": ("y", y, {"units": "m", "long_name": "y of node", "axis": "Y"}),
+        },
+        attrs={"Conventions": "CF-1.8", "source": "landlab-lava", **(global_attrs or {})},
+    )
+    return _safe_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4"))
