@@ -12,23 +12,37 @@ So the volume of the thickness field, ``sum(thickness) * dx * dy``, is the
 particles' volume ``n * s^3`` to rounding, whatever the particles' positions.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
 from .terrain import FLOW
 
+#: The node raster: ``kind`` (FLOW/WALL/EXIT per node, ``(ny, nx)``), the
+#: coordinates of node 0 and the spacing (m).
+NodeRaster = namedtuple("NodeRaster", ["kind", "x0", "y0", "dx", "dy"])
+#: The node arrays :func:`particles_to_nodes` fills (flattened row-major).
+NodeFields = namedtuple("NodeFields", ["thickness", "solid_thickness", "mean_temperature",
+                                       "top_z", "top_temperature"])
+
+
+def node_fields(n_nodes):
+    """Empty :data:`NodeFields` for ``n_nodes`` nodes."""
+    return NodeFields(*(np.empty(n_nodes) for _ in NodeFields._fields))
+
 
 @njit(cache=True)
-def particles_to_nodes(x, y, z, temperature, is_solid, spacing, kind, x0, y0,
-                       dx, dy, thickness, solid_thickness, mean_temperature,
-                       top_z, top_temperature):
-    """Fill the node arrays (flattened row-major, shape of ``kind``).
+def particles_to_nodes(x, y, z, temperature, is_solid, spacing, raster, out):
+    """Fill the node arrays of ``out`` (a :data:`NodeFields`, flattened
+    row-major, shape of ``raster.kind``) from the particles.
 
     ``thickness`` and ``solid_thickness`` in m; ``mean_temperature`` is the
     volume-weighted mean (NaN without lava); ``top_temperature`` is the
     temperature of the highest particle over the node (NaN without lava).
     """
+    kind, x0, y0, dx, dy = raster
+    thickness, solid_thickness, mean_temperature, top_z, top_temperature = out
     ny, nx = kind.shape
     thickness[:] = 0.0
     solid_thickness[:] = 0.0

@@ -35,7 +35,7 @@ from landlab import RasterModelGrid
 from landlab.grid.nodestatus import NodeStatus
 
 from landlab_lava import LavaFlow, Thermal, Vent
-from landlab_lava.grids.raster_fields import particles_to_nodes
+from landlab_lava.grids.raster_fields import NodeRaster, node_fields, particles_to_nodes
 from landlab_lava.grids.terrain import EXIT, FLOW, WALL
 from landlab_lava.rheology import Newtonian
 from landlab_lava.methods.sph.emission import CLEARANCE, VentEmitter, check_emission
@@ -304,10 +304,10 @@ def test_particles_to_nodes_keeps_the_volume(ny, nx, dx, ratio, seed, walls):
     n = int(rng.integers(0, 50))
     x = rng.uniform(-dx - spacing, nx * dx + spacing, n)
     y = rng.uniform(-dx - spacing, ny * dx + spacing, n)
-    out = [np.empty(ny * nx) for _ in range(5)]
+    out = node_fields(ny * nx)
     particles_to_nodes(x, y, np.zeros(n), np.full(n, 1000.0), np.zeros(n, dtype=bool),
-                       spacing, kind, 0.0, 0.0, dx, dx, *out)
-    thickness = out[0]
+                       spacing, NodeRaster(kind, 0.0, 0.0, dx, dx), out)
+    thickness = out.thickness
     assert np.all(thickness >= 0.0)
     assert thickness.sum() * dx * dx == pytest.approx(n * spacing**3, rel=1e-12,
                                                       abs=1e-300)

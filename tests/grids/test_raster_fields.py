@@ -3,17 +3,16 @@ edge, over walls and exits, and for particles off the raster."""
 import numpy as np
 import pytest
 
-from landlab_lava.grids.raster_fields import particles_to_nodes
+from landlab_lava.grids.raster_fields import NodeRaster, node_fields, particles_to_nodes
 from landlab_lava.grids.terrain import EXIT, FLOW, WALL
 
 
 def _fields(x, y, spacing, kind, dx=1.0, dy=1.0, x0=0.0, y0=0.0):
-    n = kind.size
-    out = [np.empty(n) for _ in range(5)]
+    out = node_fields(kind.size)
     z = np.ones_like(x)
     particles_to_nodes(x, y, z, np.full(x.shape, 1000.0), np.zeros(x.shape, dtype=bool),
-                       spacing, kind, x0, y0, dx, dy, *out)
-    return out
+                       spacing, NodeRaster(kind, x0, y0, dx, dy), out)
+    return list(out)
 
 
 @pytest.mark.parametrize("spacing", [0.3, 0.8, 1.0, 2.5])

@@ -29,7 +29,7 @@ import xarray as xr
 
 from ...errors import LavaFlowInstabilityError
 from ...grids.column_grid import ColumnGrid
-from ...grids.raster_fields import particles_to_nodes
+from ...grids.raster_fields import NodeRaster, node_fields, particles_to_nodes
 from ...grids.terrain import EXIT, FLOW, WALL, Terrain
 from ..base import LavaMethod
 from .bundles import Constants, Rates, State
@@ -186,6 +186,11 @@ class SPHMethod(LavaMethod):
         """The particles' :data:`~.bundles.State`, in their current order."""
         p = self.particles
         return State(p.x, p.y, p.z, p.vx, p.vy, p.vz, p.density, p.temperature)
+
+    def raster(self):
+        """The terrain's :data:`~landlab_lava.grids.raster_fields.NodeRaster`."""
+        t = self.terrain
+        return NodeRaster(t.kind, t.x0, t.y0, t.dx, t.dy)
 
     def ground(self):
         """The :data:`~.ground.Ground` of the terrain as it is now."""
@@ -463,11 +468,10 @@ class SPHMethod(LavaMethod):
         self.solid.ident[-k:] = p.ident[frozen]
         t = self.terrain
         n_nodes = t.ground.size
-        added = np.zeros(n_nodes)
-        scratch = [np.empty(n_nodes) for _ in range(4)]
+        added = node_fields(n_nodes)
         particles_to_nodes(p.x[frozen], p.y[frozen], p.z[frozen], p.temperature[frozen],
-                           np.ones(k, dtype=bool), self.spacing, t.kind, t.x0, t.y0,
-                           t.dx, t.dy, added, *scratch)
+                           np.ones(k, dtype=bool), self.spacing, self.raster(), added)
+        added = added.thickness
         t.ground += added.reshape(t.ground.shape)
         p.remove(frozen)
         self.solidified_count += k
@@ -525,20 +529,18 @@ class SPHMethod(LavaMethod):
         p = self.all_particles()
         t = self.terrain
         n_nodes = t.ground.size
-        thickness = np.empty(n_nodes)
-        solid = np.empty(n_nodes)
-        mean_t = np.empty(n_nodes)
-        top_z = np.empty(n_nodes)
-        top_t = np.empty(n_nodes)
+        out = node_fields(n_nodes)
         particles_to_nodes(p["x"], p["y"], p["z"], p["temperature"], p["is_solid"],
-                           self.spacing, t.kind, t.x0, t.y0, t.dx, t.dy,
-                           thickness, solid, mean_t, top_z, top_t)
+                           self.spacing, self.raster(), out)
+        thickness, solid, mean_t = out.thickness, out.solid_thickness, out.mean_temperature
+        top_t = out.top_temperature
         if self.crust is not None:
             # the top of the lava is its crust's skin, far colder than its mean
             skin = np.concatenate([self.skin(self.particles)[0], self.solid.temperature])
+            top = node_fields(n_nodes)
             particles_to_nodes(p["x"], p["y"], p["z"], skin, p["is_solid"], self.spacing,
-                               t.kind, t.x0, t.y0, t.dx, t.dy, np.empty(n_nodes),
-                               np.empty(n_nodes), np.empty(n_nodes), top_z, top_t)
+                               self.raster(), top)
+            top_t = top.top_temperature
         return {"lava__thickness": thickness, "lava_deposit__thickness": solid,
                 "lava__mean_temperature": mean_t, "lava_surface__temperature": top_t}
 
