@@ -92,7 +92,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SceneError", "RunSettings", "load_scene", "build_scene", "DEM_KINDS",
+__all__ = ["SceneError", "RunSettings", "load_scene", "build_scene", "read_scene_toml", "DEM_KINDS",
            "RHEOLOGY_LAWS"]
 
 #: The kinds of ``[dem]``.
@@ -315,6 +315,17 @@ def _read_toml(path):
     except UnicodeDecodeError:
         raise SceneError(f"{name}: not valid TOML: not UTF-8 text") from None
     return data
+
+
+def read_scene_toml(path):
+    """The tables of a scene file as read from TOML, unchecked.
+
+    Raises
+    ------
+    SceneError
+        If the file is missing or is not TOML.
+    """
+    return _read_toml(path)
 
 
 def _load_dem(file, table, folder):
@@ -646,13 +657,17 @@ def _load_lava(file, entries):
     return blocks
 
 
-def load_scene(path):
+def load_scene(path, data=None):
     """Read and check a scene file.
 
     Parameters
     ----------
     path : str or os.PathLike
         The TOML file.
+    data : dict, optional
+        The file's tables, already read (and perhaps changed, as an
+        ensemble's run changes its base scene); ``path`` then only names the
+        file in messages and anchors relative DEM paths.
 
     Returns
     -------
@@ -673,7 +688,8 @@ def load_scene(path):
     """
     path = Path(path)
     file = path.name
-    data = _read_toml(path)
+    if data is None:
+        data = _read_toml(path)
     top = _Table(file, "the scene", data)
     for key in data:
         if key not in _TOP_LEVEL:
@@ -711,13 +727,15 @@ def _check_something_to_run(file, scene):
             "run; add a [[vents]] table (x, y, effusion_rate, ...) or a [[lava]] block")
 
 
-def build_scene(path):
+def build_scene(path, data=None):
     """Build the grid and the lava flow a scene file describes.
 
     Parameters
     ----------
     path : str or os.PathLike
         The TOML scene file (see the module's documentation).
+    data : dict, optional
+        Its tables, already read (see :func:`load_scene`).
 
     Returns
     -------
@@ -768,7 +786,7 @@ def build_scene(path):
     """
     from ..components.lava_flow import LavaFlow
 
-    scene = load_scene(path)
+    scene = load_scene(path, data)
     file = Path(path).name
     _check_something_to_run(file, scene)
     grid = scene["grid"]
