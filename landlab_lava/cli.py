@@ -33,6 +33,7 @@ and a non-zero exit status, without a traceback (``--traceback`` shows it).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
@@ -259,6 +260,37 @@ def build_parser():
         help="frame size of --skin in pixels",
     )
     render.set_defaults(func=run_render)
+
+    ensemble = commands.add_parser(
+        "ensemble",
+        help="run an ensemble of scenes on Dask and write hazard maps",
+        description=(
+            "Run the runs an ensemble file describes (a base scene and the parameters "
+            "that vary) as Dask tasks, on a local cluster of --workers processes or on "
+            "the running scheduler at --scheduler, and write the maps of inundation "
+            "probability, mean and 90th-percentile thickness, earliest and median "
+            "arrival to OUTPUT/<stem>_hazard.nc, GeoTIFFs and PNG maps. Each finished run "
+            "is stored in OUTPUT/runs/: rerunning an interrupted ensemble runs only the "
+            "missing ones. A run that raises is retried once, then listed in the "
+            "failed-run table."),
+    )
+    ensemble.add_argument("ensemble", type=Path, metavar="ENSEMBLE.toml",
+                          help="the ensemble file")
+    ensemble.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: "
+             "start a local cluster)")
+    ensemble.add_argument(
+        "--workers", type=_positive_int, default=None, metavar="N",
+        help="worker processes of the local cluster (default 2)")
+    ensemble.add_argument(
+        "--output", type=Path, default=None, metavar="DIR",
+        help="folder of the products (default: output of the ensemble file)")
+    ensemble.add_argument("--serial", action="store_true",
+                          help="run in this process, without Dask")
+    ensemble.add_argument(
+        "--no-progress", action="store_true", help="do not show the progress bar")
+    ensemble.set_defaults(func=run_ensemble_command)
 
     warmup = commands.add_parser(
         "warmup",
@@ -653,6 +685,52 @@ def _write_gis(grid, series, settings, args):
         formats=getattr(settings, "gis_formats", ("geotiff",)),
         threshold=getattr(settings, "inundation_threshold", 0.0))
     return list(written.values())
+
+
+def run_ensemble_command(args, out=None):
+    """Run the ``ensemble`` subcommand: many runs on Dask, then hazard maps.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``ensemble``, ``scheduler``, ``workers``, ``output``, ``serial``,
+        ``no_progress``.
+    out : file, optional
+        Where the report goes; by default ``sys.stdout``.
+
+    Returns
+    -------
+    int
+        0, or 1 if a run failed (listed in the failed-run table).
+    """
+    out = sys.stdout if out is None else out
+    if args.scheduler is not None and args.workers is not None:
+        raise CLIError("--workers: a running scheduler (--scheduler) has its own workers; "
+                       "give one or the other")
+    if args.serial and (args.scheduler is not None or args.workers is not None):
+        raise CLIError("--serial: runs in this process; it takes no --scheduler or --workers")
+    if not args.serial:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise CLIError('ensemble: needs Dask: pip install "landlab-lava[ensemble]" '
+                           "(or use --serial)") from None
+    from landlab_lava.ensemble import run_ensemble
+
+    result = run_ensemble(args.ensemble, output=args.output, scheduler=args.scheduler,
+                          workers=args.workers, serial=args.serial,
+                          progress=not args.no_progress)
+    for path in result.files:
+        print(f"wrote {path}", file=out)
+    timing = result.timing
+    print(f"{result.n_ok} of {result.ensemble.runs} runs finished ({result.n_resumed} found "
+          f"stored, {result.n_run} run now), {len(result.failed)} failed; "
+          f"{timing['total']:.1f} s wall time, {timing['per_run_overhead']:.3f} s overhead "
+          f"per run on {timing['workers']} worker(s)", file=out)
+    for failure in result.failed:
+        print(f"failed run {failure['run']} {json.dumps(failure['params'])} after "
+              f"{failure['attempts']} attempts: {failure['error']}", file=out)
+    return 1 if result.failed else 0
 
 
 def run_warmup(args, out=None):

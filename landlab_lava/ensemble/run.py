@@ -238,6 +238,8 @@ class EnsembleResult:
         twice.
     n_ok, n_resumed, n_run : int
         Runs that finished, that were found stored, that ran now.
+    attempts : dict
+        Run -> attempts made now (1, or 2 after a retry).
     timing : dict
         Wall times: ``total``, ``warm_up`` (per worker), ``run_wall`` (the
         runs' own time, summed), ``per_run_overhead``.
@@ -359,6 +361,8 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
     run_start = time.perf_counter()
     base_path = str(ensemble.base)
 
+    attempts = {}
+
     def finished(k, result):
         store_run(runs_folder, result)
         walls[k] = result["wall"]
@@ -380,6 +384,7 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
             run_start = time.perf_counter()
             for k in todo:
                 for attempt in (1, 2):
+                    attempts[k] = attempt
                     try:
                         result = run_member(base_path, ensemble.scene_data(params[k]),
                                             params[k], k)
@@ -406,6 +411,7 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
                                            key=f"lava-run-{k}-{uuid.uuid4().hex[:8]}",
                                            pure=False)
                     futures[future] = (k, 1)
+                    attempts[k] = 1
                 pending = as_completed(list(futures))
                 for future in pending:
                     k, attempt = futures.pop(future)
@@ -419,6 +425,7 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
                                 params[k], k, key=f"lava-run-{k}-retry-{uuid.uuid4().hex[:8]}",
                                 pure=False)
                             futures[again] = (k, 2)
+                            attempts[k] = 2
                             pending.add(again)
                         else:
                             failure(k, 2, error)
@@ -460,6 +467,7 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
     result = EnsembleResult(
         maps=maps, parameters=params, failed=[failed[k] for k in sorted(failed)],
         n_ok=m, n_resumed=len(stored), n_run=len(ran), timing=timing, files=[],
+        attempts=attempts,
         grid=grid, ensemble=ensemble, output=output)
     if write:
         from .products import write_products

@@ -1,0 +1,244 @@
+"""Ensembles on Dask (issue 15): the same maps whatever the workers, retries
+and the failed-run table, resume after SIGKILL, bad entries named."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+
+from landlab_lava.ensemble import Ensemble, EnsembleError, MAPS, run_ensemble  # noqa: E402
+from landlab_lava.ensemble import run as ensemble_run  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SCENE = """
+[dem]
+kind = "cone"
+shape = [{n}, {n}]
+spacing = 20.0
+height = {height}
+radius = {radius}
+crater_radius = 30.0
+crater_depth = 2.0
+
+[[vents]]
+x = "crater"
+y = "crater"
+effusion_rate = 20.0
+radius = 25.0
+
+[rheology]
+law = "newtonian"
+viscosity = 1e5
+
+[thermal]
+enabled = false
+
+[run]
+duration = {duration}
+method = "sheet"
+"""
+
+ENSEMBLE = """
+base = "scene.toml"
+runs = {runs}
+seed = 3
+threshold = 0.1
+[vary]
+vent = {{zone = [[180.0, 240.0], [300.0, 240.0]], width = 40.0}}
+effusion_rate = [10.0, 20.0, 40.0]
+"rheology.viscosity" = {{loguniform = [1e4, 1e6]}}
+"""
+
+
+def write_case(folder, runs=6, vary=None, n=25, duration=3600.0):
+    folder.mkdir(parents=True, exist_ok=True)
+    height, radius = (40.0, 220.0) if n == 25 else (60.0, 380.0)
+    (folder / "scene.toml").write_text(SCENE.format(n=n, height=height, radius=radius,
+                                                    duration=duration))
+    text = ENSEMBLE.format(runs=runs) if vary is None else (
+        f'base = "scene.toml"\nruns = {runs}\nseed = 3\nthreshold = 0.1\n[vary]\n{vary}\n')
+    (folder / "ens.toml").write_text(text)
+    return folder / "ens.toml"
+
+
+def assert_same_maps(a, b):
+    for name in MAPS:
+        assert np.array_equal(a.maps[name], b.maps[name], equal_nan=True), name
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    path = write_case(tmp_path_factory.mktemp("serial"))
+    return path, run_ensemble(path, output=path.parent / "out", serial=True, progress=False)
+
+
+def test_serial_maps_are_the_statistics_of_the_runs(serial):
+    """Each map is what its definition says, from the runs themselves."""
+    path, result = serial
+    folder = path.parent / "out" / "runs"
+    runs = [ensemble_run.load_run(folder, k) for k in range(6)]
+    thick = np.array([r["max_thickness"] for r in runs])
+    arrive = np.array([r["arrival_time"] for r in runs])
+    assert result.n_ok == 6 and not result.failed
+    p = result.maps["probability"]
+    assert np.array_equal(p, (thick > 0.1).sum(axis=0) / 6)
+    assert 0 < p.max() <= 1 and ((p > 0) & (p < 1)).any()  # the vents differ
+    assert np.allclose(result.maps["mean_thickness"], thick.mean(axis=0), rtol=1e-14)
+    assert np.array_equal(result.maps["p90_thickness"], np.quantile(thick, 0.9, axis=0))
+    earliest = np.min(np.where(np.isnan(arrive), np.inf, arrive), axis=0)
+    assert np.array_equal(result.maps["earliest_arrival"],
+                          np.where(np.isfinite(earliest), earliest, np.nan), equal_nan=True)
+    assert np.isnan(result.maps["earliest_arrival"]).any()  # some nodes never reached
+    reached = (~np.isnan(arrive)).sum(axis=0)
+    median = result.maps["median_arrival"]
+    assert np.isnan(median[reached < 3]).all() and np.isfinite(median[reached >= 4]).all()
+    # the products: netCDF with the run table, GeoTIFFs, PNGs
+    import rasterio
+    import xarray as xr
+
+    stem = path.parent / "out" / "ens"
+    with xr.open_dataset(f"{stem}_hazard.nc") as ds:
+        assert ds.sizes["run"] == 6 and list(ds["run_status"].values) == ["ok"] * 6
+        assert np.allclose(ds["param_rheology.viscosity"].values,
+                           [q["rheology.viscosity"] for q in result.parameters])
+        assert json.loads(str(ds["param_vent"].values[0])) == result.parameters[0]["vent"]
+        assert np.array_equal(ds["probability"].values.ravel(), p)
+    with rasterio.open(f"{stem}_probability.tif") as src:
+        assert np.allclose(src.read(1)[::-1].ravel(), p)
+    assert Path(f"{stem}_probability.png").stat().st_size > 1000
+
+
+def test_local_cluster_with_2_and_1_workers_gives_the_serial_maps_bitwise(serial, tmp_path):
+    path, reference = serial
+    two = run_ensemble(path, output=tmp_path / "two", workers=2, progress=False)
+    assert two.timing["workers"] == 2 and two.n_run == 6
+    # the workers ran this checkout's code
+    assert two.timing["worker_modules"] == [str(ROOT / "landlab_lava" / "__init__.py")]
+    assert all(w is not None and w > 0 for w in two.timing["warm_up"].values())
+    assert_same_maps(two, reference)
+    one = run_ensemble(path, output=tmp_path / "one", workers=1, progress=False)
+    assert one.timing["workers"] == 1
+    assert_same_maps(one, reference)
+
+
+def test_a_run_that_raises_is_retried_then_listed_with_its_parameters(tmp_path):
+    """Vent 1 at x = 0 is on the open perimeter: those runs fail twice."""
+    path = write_case(tmp_path, runs=4, vary="vent_x = [240.0, 0.0]\n"
+                                            "effusion_rate = [10.0, 20.0, 30.0, 40.0]")
+    result = run_ensemble(path, workers=2, output=tmp_path / "out", progress=False)
+    assert [f["run"] for f in result.failed] == [1, 3]
+    assert result.attempts == {0: 1, 1: 2, 2: 1, 3: 2}
+    assert result.failed[0]["params"] == {"vent_x": 0.0, "effusion_rate": 20.0}
+    assert "vent" in result.failed[0]["error"] and result.n_ok == 2
+    assert result.maps["probability"].max() == 1.0  # runs 0 and 2 both reach it
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "out" / "ens_hazard.nc") as ds:
+        assert list(ds["run_status"].values) == ["ok", "failed", "ok", "failed"]
+        assert list(ds["run_attempts"].values) == [1, 2, 1, 2]
+        assert ds["run_error"].values[1] == result.failed[0]["error"]
+        assert ds.attrs["runs_failed"] == 2
+    table = json.loads((tmp_path / "out" / "ens_failed_runs.json").read_text())
+    assert table[1]["params"] == {"vent_x": 0.0, "effusion_rate": 40.0}
+
+
+def test_a_run_that_fails_once_succeeds_on_its_retry(tmp_path, monkeypatch):
+    path = write_case(tmp_path, runs=3)
+    calls = []
+    real = ensemble_run.run_member
+
+    def flaky(base, data, params, k):
+        calls.append(k)
+        if k == 1 and calls.count(1) == 1:
+            raise RuntimeError("a worker lost its disk")
+        return real(base, data, params, k)
+
+    monkeypatch.setattr(ensemble_run, "run_member", flaky)
+    result = run_ensemble(path, serial=True, output=tmp_path / "out", progress=False)
+    assert calls == [0, 1, 1, 2] and not result.failed and result.n_ok == 3
+    assert result.attempts == {0: 1, 1: 2, 2: 1}
+
+
+def test_resume_after_sigkill_runs_only_the_missing_runs(tmp_path):
+    path = write_case(tmp_path, runs=8, n=41, duration=14400.0)
+    runs = tmp_path / "out" / "runs"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    driver = subprocess.Popen(
+        [sys.executable, "-m", "landlab_lava.cli", "ensemble", str(path), "--serial",
+         "--no-progress", "--output", str(tmp_path / "out")], env=env,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(list(runs.glob("run_*.npz"))) < 2:
+        time.sleep(0.01)
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    done = sorted(runs.glob("run_*.npz"))
+    assert 2 <= len(done) < 8, "the driver must be killed mid-ensemble"
+    stamps = {p.name: p.stat().st_mtime_ns for p in done}
+    resumed = run_ensemble(path, serial=True, output=tmp_path / "out", progress=False)
+    assert resumed.n_resumed == len(done) and resumed.n_run == 8 - len(done)
+    assert {p.name: p.stat().st_mtime_ns for p in done} == stamps  # not redone
+    whole = run_ensemble(path, serial=True, output=tmp_path / "whole", progress=False)
+    assert whole.n_run == 8
+    assert_same_maps(resumed, whole)
+
+
+def test_stored_runs_of_another_ensemble_are_refused(tmp_path):
+    path = write_case(tmp_path, runs=2)
+    run_ensemble(path, serial=True, output=tmp_path / "out", progress=False, write=False)
+    path.write_text(path.read_text().replace("seed = 3", "seed = 4"))
+    with pytest.raises(ValueError, match="other parameters"):
+        run_ensemble(path, serial=True, output=tmp_path / "out", progress=False)
+
+
+@pytest.mark.parametrize("entry, key", [
+    ("vent_x = {uniform = [300.0, 100.0]}", "vent_x"),
+    ("vent_x = {uniform = [100.0, 300.0], normal = [1, 2]}", "vent_x"),
+    ('"rheology.viscosity" = {loguniform = [0.0, 1e5]}', "rheology.viscosity"),
+    ('"rheology.viscosity" = []', "rheology.viscosity"),
+    ('"foo.bar" = [1.0]', "foo.bar"),
+    ('"vents.2.x" = [100.0]', "vents.2.x"),
+    ("vent = {zone = [[0.0, 0.0]], width = 5.0}", "vent"),
+    ("vent = {zone = [[100.0, 100.0], [200.0, 200.0]], width = -5.0}", "vent width"),
+    ('vent = {probability = "missing.tif"}', "vent"),
+    ('vent_x = {zone = [[100.0, 100.0], [200.0, 200.0]]}', "vent_x"),
+    ("vent_x = [240.0, 9000.0]", "vent_x"),
+    ("effusion_rate = {curve = [[0.0, 1.0], [0.0, 2.0]], scale = 10.0}", "effusion_rate"),
+    ('"rheology.viscosty" = [1e4]', "viscosty"),
+    ("effusion_rate = {normal = [10.0, 0.0]}", "effusion_rate"),
+])
+def test_bad_entries_raise_errors_naming_the_key(tmp_path, entry, key):
+    path = write_case(tmp_path, runs=2, vary=entry)
+    with pytest.raises(EnsembleError, match=key.replace(".", r"\.")):
+        run_ensemble(path, serial=True, output=tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()  # before any work
+
+
+@pytest.mark.parametrize("top, key", [("runs = 0", "runs"), ("seed = -1", "seed"),
+                                      ("threshold = -0.1", "threshold"),
+                                      ("bogus = 1", "bogus")])
+def test_bad_top_level_entries_name_the_key(tmp_path, top, key):
+    path = write_case(tmp_path, runs=2)
+    text = path.read_text()
+    first = top.split(" =")[0]
+    lines = [line for line in text.splitlines() if not line.startswith(first + " =")]
+    path.write_text(top + "\n" + "\n".join(lines) + "\n")
+    with pytest.raises(EnsembleError, match=key):
+        Ensemble(path)
+
+
+def test_the_expansion_depends_only_on_the_seed_and_the_run(tmp_path):
+    small = Ensemble(write_case(tmp_path / "a", runs=3))
+    large = Ensemble(write_case(tmp_path / "b", runs=9))
+    assert large.parameters()[:3] == small.parameters()
+    values = [p["rheology.viscosity"] for p in large.parameters()]
+    assert len(set(values)) == 9 and all(1e4 <= v <= 1e6 for v in values)
+    assert [p["effusion_rate"] for p in large.parameters()][:4] == [10.0, 20.0, 40.0, 10.0]
