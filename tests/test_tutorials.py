@@ -7,6 +7,7 @@ folder. The executed copy is not kept; the committed notebooks carry no
 outputs.
 """
 import json
+import os
 import shutil
 import time
 from pathlib import Path
@@ -35,6 +36,7 @@ def test_the_tutorials_are_there():
         "03_lava_dams_a_river.ipynb",
         "04_validation_huppert.ipynb",
         "05_geotiff_to_gis.ipynb",
+        "06_hazard_map.ipynb",
     ]
 
 
@@ -54,7 +56,12 @@ def test_tutorial_is_committed_without_outputs(path):
            f"(missing: {MISSING}); pip install '.[test]'",
 )
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_tutorial_executes(path, tmp_path):
+def test_tutorial_executes(path, tmp_path, monkeypatch):
+    # the kernel (and the Dask workers it starts) import this checkout's code,
+    # whatever copy of the package is installed
+    root = str(TUTORIALS.parent)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
+        p for p in (root, os.environ.get("PYTHONPATH")) if p))
     copy = tmp_path / path.name
     shutil.copyfile(path, copy)
     notebook = nbformat.read(copy, as_version=4)

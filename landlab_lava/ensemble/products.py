@@ -106,10 +106,13 @@ def write_products(result):
         text = json.dumps(result.failed, indent=1)
         files.append(_safe_write(path, lambda tmp: Path(tmp).write_text(text)))
     # draw through temporary node fields, removed after
-    for name, cmap, label in (("probability", "magma_r", "probability of inundation"),
-                              ("earliest_arrival", "viridis", "earliest arrival (s)"),
-                              ("p90_thickness", "inferno", "90th percentile thickness (m)")):
-        field = f"ensemble__{name}"
+    for name, cmap, label, field in (
+            ("probability", "magma_r", "probability of inundation", "inundation_probability"),
+            ("earliest_arrival", "viridis", "earliest arrival", "earliest_arrival_time"),
+            ("p90_thickness", "inferno", "90th percentile of max thickness",
+             "p90_max_thickness")):
+        if field in grid.at_node:
+            raise ValueError(f"grid: already has a node field {field!r}")
         grid.add_field(field, np.array(result.maps[name]), at="node", clobber=True)
         try:
             values = result.maps[name]
