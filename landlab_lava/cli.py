@@ -17,6 +17,11 @@ render OUTPUT.nc
     Draw PNG maps of the last slice of a time series and a GIF of the lava
     thickness over time, next to the file. With ``--skin``: 3D frames of the
     lava skin on the terrain (:mod:`landlab_lava.visual`) and a GIF of them.
+ensemble ENSEMBLE.toml
+    Run an ensemble file (:mod:`landlab_lava.ensemble`) as Dask tasks (a
+    local cluster of ``--workers`` processes, or ``--scheduler ADDRESS``)
+    with a progress bar over runs, and write the hazard maps: netCDF,
+    GeoTIFFs, PNGs. Exits 1 if a run failed twice (the failed-run table).
 warmup
     Compile the solver's numba kernels ahead (tiny runs of each SPH method),
     so that the first real run starts at once. ``demo`` and ``run`` say so,

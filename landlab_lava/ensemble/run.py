@@ -138,7 +138,21 @@ def _params_json(params):
 
 
 def store_run(folder, result):
-    """Write one run's result atomically as ``run_NNNNNN.npz`` (no pickles)."""
+    """Write one run's result atomically as ``run_NNNNNN.npz`` (no pickles).
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np
+    >>> folder = tempfile.mkdtemp()
+    >>> run = {name: np.arange(3.0) for name in FIELDS}
+    >>> path = store_run(folder, dict(run, k=7, params={"vent_x": 1.5}, wall=0.1))
+    >>> path.name
+    'run_000007.npz'
+    >>> load_run(folder, 7, {"vent_x": 1.5})["deposit"].tolist()
+    [0.0, 1.0, 2.0]
+    >>> load_run(folder, 8) is None
+    True
+    """
     path = _run_path(folder, result["k"])
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp.npz")
     arrays = {name: result[name] for name in FIELDS}
