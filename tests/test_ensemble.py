@@ -130,24 +130,62 @@ def test_local_cluster_with_2_and_1_workers_gives_the_serial_maps_bitwise(serial
 
 
 def test_a_run_that_raises_is_retried_then_listed_with_its_parameters(tmp_path):
-    """Vent 1 at x = 0 is on the open perimeter: those runs fail twice."""
-    path = write_case(tmp_path, runs=4, vary="vent_x = [240.0, 0.0]\n"
-                                            "effusion_rate = [10.0, 20.0, 30.0, 40.0]")
+    """A fissure zone reaching the DEM's open edge: the runs whose vent falls
+    nearest an edge node (x < 10 m) raise, twice; the others complete."""
+    path = write_case(tmp_path, runs=8, vary="vent = {zone = [[0.0, 240.0], [60.0, 240.0]]}\n"
+                                            "effusion_rate = [10.0, 20.0]")
+    expected = [k for k, p in enumerate(Ensemble(path).parameters()) if p["vent"][0] < 10.0]
+    assert 0 < len(expected) < 8
     result = run_ensemble(path, workers=2, output=tmp_path / "out", progress=False)
-    assert [f["run"] for f in result.failed] == [1, 3]
-    assert result.attempts == {0: 1, 1: 2, 2: 1, 3: 2}
-    assert result.failed[0]["params"] == {"vent_x": 0.0, "effusion_rate": 20.0}
-    assert "vent" in result.failed[0]["error"] and result.n_ok == 2
-    assert result.maps["probability"].max() == 1.0  # runs 0 and 2 both reach it
+    assert [f["run"] for f in result.failed] == expected
+    assert result.attempts == {k: 2 if k in expected else 1 for k in range(8)}
+    first = result.failed[0]
+    assert first["params"] == result.parameters[expected[0]] and first["attempts"] == 2
+    assert "boundary node" in first["error"] and result.n_ok == 8 - len(expected)
+    # the statistics are over the runs that finished
+    folder = tmp_path / "out" / "runs"
+    ok = [k for k in range(8) if k not in expected]
+    thick = np.array([ensemble_run.load_run(folder, k)["max_thickness"] for k in ok])
+    assert np.array_equal(result.maps["probability"], (thick > 0.1).sum(axis=0) / len(ok))
+    assert not any(ensemble_run._run_path(folder, k).exists() for k in expected)
     import xarray as xr
 
     with xr.open_dataset(tmp_path / "out" / "ens_hazard.nc") as ds:
-        assert list(ds["run_status"].values) == ["ok", "failed", "ok", "failed"]
-        assert list(ds["run_attempts"].values) == [1, 2, 1, 2]
-        assert ds["run_error"].values[1] == result.failed[0]["error"]
-        assert ds.attrs["runs_failed"] == 2
+        assert [k for k, s in enumerate(ds["run_status"].values) if s == "failed"] == expected
+        assert [int(a) for a in ds["run_attempts"].values] == [
+            2 if k in expected else 1 for k in range(8)]
+        assert ds["run_error"].values[expected[0]] == first["error"]
+        assert ds.attrs["runs_failed"] == len(expected)
     table = json.loads((tmp_path / "out" / "ens_failed_runs.json").read_text())
-    assert table[1]["params"] == {"vent_x": 0.0, "effusion_rate": 40.0}
+    assert [row["params"] for row in table] == [result.parameters[k] for k in expected]
+
+
+def test_the_command_line_and_a_running_scheduler(serial, tmp_path, capsys):
+    """``landlab-lava ensemble`` on a cluster started apart, by its address."""
+    from distributed import LocalCluster
+
+    from landlab_lava.cli import main
+
+    path, reference = serial
+    env = {"PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None,
+                      env=env) as cluster:
+        status = main(["ensemble", str(path), "--scheduler", cluster.scheduler_address,
+                       "--output", str(tmp_path / "out"), "--no-progress"])
+    assert status == 0
+    text = capsys.readouterr().out
+    assert "6 of 6 runs finished (0 found stored, 6 run now), 0 failed" in text
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "out" / "ens_hazard.nc") as ds:
+        assert np.array_equal(ds["p90_thickness"].values.ravel(),
+                              reference.maps["p90_thickness"], equal_nan=True)
+    assert main(["ensemble", str(path), "--scheduler", "tcp://x:1", "--workers", "2"]) == 1
+    assert "--workers" in capsys.readouterr().err
+    # resumed: nothing to run
+    assert main(["ensemble", str(path), "--serial", "--output", str(tmp_path / "out"),
+                 "--no-progress"]) == 0
+    assert "(6 found stored, 0 run now)" in capsys.readouterr().out
 
 
 def test_a_run_that_fails_once_succeeds_on_its_retry(tmp_path, monkeypatch):
@@ -214,6 +252,11 @@ def test_stored_runs_of_another_ensemble_are_refused(tmp_path):
     ("effusion_rate = {curve = [[0.0, 1.0], [0.0, 2.0]], scale = 10.0}", "effusion_rate"),
     ('"rheology.viscosty" = [1e4]', "viscosty"),
     ("effusion_rate = {normal = [10.0, 0.0]}", "effusion_rate"),
+    ('effusion_rate = [10.0, "a lot"]', "effusion_rate"),
+    ('"rheology.viscosity" = {uniform = [-1e4, 1e5]}', "rheology.viscosity"),
+    ('"run.method" = ["sheet", "shet"]', "run.method"),
+    ("effusion_rate = {curve = [[0.0, 1.0], [60.0, 0.0]], scale = {uniform = [-2.0, 1.0]}}",
+     "effusion_rate"),
 ])
 def test_bad_entries_raise_errors_naming_the_key(tmp_path, entry, key):
     path = write_case(tmp_path, runs=2, vary=entry)

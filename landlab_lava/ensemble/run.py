@@ -318,7 +318,7 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
     EnsembleResult
     """
     from .spec import Ensemble, EnsembleError
-    from ..scenes.files import SceneError, load_scene
+    from ..scenes.files import SceneError, build_scene, load_scene
 
     start = time.perf_counter()
     if not isinstance(ensemble, Ensemble):
@@ -328,19 +328,23 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     output = Path(output) if output is not None else ensemble.output
     params = ensemble.parameters()
-    # check the base scene and the first run's scene here, before any work
+    # check the base scene and the first run's scene here, before any work (vent
+    # positions from a zone or a probability raster: against the DEM, below)
     try:
         base = load_scene(ensemble.base)
-        if params:
-            first = load_scene(ensemble.base, ensemble.scene_data(params[0]))
     except SceneError as error:
-        raise EnsembleError(f"{ensemble.file}: run 0 of the base scene {ensemble.base.name}: "
-                            f"{error}") from None
+        raise EnsembleError(f"{ensemble.file}: base: {error}") from None
+    _check_values(ensemble, params, build_scene)  # each entry alone on the base scene
+    if params:
+        try:
+            build_scene(ensemble.base, ensemble.scene_data(_fixed(ensemble, params[0])))
+        except SceneError as error:
+            raise EnsembleError(f"{ensemble.file}: run 0 "
+                                f"{json.dumps(_fixed(ensemble, params[0]))}: {error}") from None
     grid = base["grid"]
     ensemble.bind_grid(grid)
     params = ensemble.parameters()  # with the probability rasters bound
     _check_positions(ensemble, params, grid)
-    del first
     runs_folder = output / "runs"
     runs_folder.mkdir(parents=True, exist_ok=True)
 
@@ -488,6 +492,44 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
 
         result.files = write_products(result)
     return result
+
+
+def _fixed(ensemble, params):
+    """A run's parameters without the vent positions drawn from a zone or a raster."""
+    drawn = {e.key for e in ensemble.entries if e.kind in ("zone", "probability")}
+    return {key: value for key, value in params.items() if key not in drawn}
+
+
+def _extremes(entry):
+    """The values of an entry a run may take, or its bounds (a distribution)."""
+    if entry.kind in ("list", "choice", "range"):
+        return list(entry.values)
+    if entry.kind in ("uniform", "loguniform"):
+        return list(entry.values)
+    if entry.kind == "curve" and not isinstance(entry.scale, float):
+        return [[[t, f * scale] for t, f in entry.values] for scale in _extremes(entry.scale)]
+    return []  # normal: unbounded; zone, probability: checked by _check_positions
+
+
+def _check_values(ensemble, params, build_scene):
+    """Build the scene (not run it) with each value, or each bound, of each entry."""
+    from .spec import EnsembleError
+    from ..scenes.files import SceneError
+
+    if not params:
+        return
+    for entry in ensemble.entries:
+        seen = []
+        for value in _extremes(entry):
+            if value in seen:
+                continue
+            seen.append(value)
+            trial = {entry.key: value}
+            try:
+                build_scene(ensemble.base, ensemble.scene_data(trial))
+            except SceneError as error:
+                raise EnsembleError(f"{ensemble.file}: [vary] {entry.key} = {value!r}: "
+                                    f"{error}") from None
 
 
 def _check_positions(ensemble, params, grid):

@@ -381,9 +381,14 @@ class Ensemble:
         return out
 
     def scene_data(self, params):
-        """The base scene's tables with one run's parameters set in them."""
+        """The base scene's tables with one run's parameters set in them.
+
+        A ``[vary]`` key missing from ``params`` is left as the base scene has it.
+        """
         data = json.loads(json.dumps(self.base_data))  # a deep copy of plain TOML values
         for entry in self.entries:
+            if entry.key not in params:  # left as in the base scene
+                continue
             value = params[entry.key]
             if entry.target == "vent":
                 _set(data, "vents.1.x", value[0])
