@@ -285,3 +285,31 @@ def test_the_expansion_depends_only_on_the_seed_and_the_run(tmp_path):
     values = [p["rheology.viscosity"] for p in large.parameters()]
     assert len(set(values)) == 9 and all(1e4 <= v <= 1e6 for v in values)
     assert [p["effusion_rate"] for p in large.parameters()][:4] == [10.0, 20.0, 40.0, 10.0]
+
+
+def test_a_vent_probability_raster_draws_nodes_in_proportion(tmp_path):
+    import rasterio
+
+    from landlab_lava.scenes.files import load_scene
+
+    path = write_case(tmp_path, runs=400, vary='vent = {probability = "vents.tif"}')
+    grid = load_scene(tmp_path / "scene.toml")["grid"]
+    image = np.zeros(grid.shape, dtype=np.float32)  # Landlab order: row 0 south
+    image[5, 7], image[12, 12] = 1.0, 3.0
+
+    def write(values):
+        with rasterio.open(tmp_path / "vents.tif", "w", driver="GTiff", width=25, height=25,
+                           count=1, dtype="float32") as dst:
+            dst.write(values[::-1], 1)  # north-up
+
+    write(image)
+    ensemble = Ensemble(path, grid=grid)
+    vents = [tuple(p["vent"]) for p in ensemble.parameters()]
+    a = (float(grid.x_of_node[5 * 25 + 7]), float(grid.y_of_node[5 * 25 + 7]))
+    b = (float(grid.x_of_node[12 * 25 + 12]), float(grid.y_of_node[12 * 25 + 12]))
+    assert set(vents) == {a, b}
+    assert 0.2 < vents.count(a) / 400 < 0.3  # 1 in 4
+    image[0, 3] = 1.0  # the open edge
+    write(image)
+    with pytest.raises(EnsembleError, match="vent probability: puts vents on boundary"):
+        Ensemble(path, grid=grid)
