@@ -206,26 +206,30 @@ def test_a_run_that_fails_once_succeeds_on_its_retry(tmp_path, monkeypatch):
 
 
 def test_resume_after_sigkill_runs_only_the_missing_runs(tmp_path):
-    path = write_case(tmp_path, runs=8, n=41, duration=14400.0)
+    """The driver (a LocalCluster of 2 workers) is killed with SIGKILL after
+    some runs are stored; the rerun runs only the others, same maps."""
+    path = write_case(tmp_path, runs=10, n=41, duration=14400.0)
     runs = tmp_path / "out" / "runs"
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     driver = subprocess.Popen(
-        [sys.executable, "-m", "landlab_lava.cli", "ensemble", str(path), "--serial",
+        [sys.executable, "-m", "landlab_lava.cli", "ensemble", str(path), "--workers", "2",
          "--no-progress", "--output", str(tmp_path / "out")], env=env,
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 90
     while time.monotonic() < deadline and len(list(runs.glob("run_*.npz"))) < 2:
         time.sleep(0.01)
     driver.send_signal(signal.SIGKILL)
     driver.wait()
     done = sorted(runs.glob("run_*.npz"))
-    assert 2 <= len(done) < 8, "the driver must be killed mid-ensemble"
+    assert 2 <= len(done) < 10, "the driver must be killed mid-ensemble"
     stamps = {p.name: p.stat().st_mtime_ns for p in done}
-    resumed = run_ensemble(path, serial=True, output=tmp_path / "out", progress=False)
-    assert resumed.n_resumed == len(done) and resumed.n_run == 8 - len(done)
+    resumed = run_ensemble(path, workers=2, output=tmp_path / "out", progress=False)
+    assert resumed.n_resumed == len(done) and resumed.n_run == 10 - len(done)
+    assert sorted(resumed.attempts) == sorted(
+        set(range(10)) - {int(p.stem[4:]) for p in done})  # only the missing ones ran
     assert {p.name: p.stat().st_mtime_ns for p in done} == stamps  # not redone
     whole = run_ensemble(path, serial=True, output=tmp_path / "whole", progress=False)
-    assert whole.n_run == 8
+    assert whole.n_run == 10
     assert_same_maps(resumed, whole)
 
 

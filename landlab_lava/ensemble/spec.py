@@ -402,8 +402,16 @@ class Ensemble:
 def _probability(file, entry, grid):
     import rasterio
 
+    from ..io.georef import get_georef
+
     with rasterio.open(entry.values) as src:
         image = src.read(1, masked=True).astype(float).filled(np.nan)
+        transform, crs = tuple(src.transform)[:6], src.crs
+    georef = get_georef(grid)
+    if crs is not None and georef is not None and not np.allclose(
+            transform, georef.transform, rtol=1e-9, atol=1e-3):
+        _fail(file, entry.key, f"probability: the raster's transform {transform} is not the "
+              f"DEM's {georef.transform}: resample it onto the DEM's pixels", entry.values)
     if image.shape != tuple(grid.shape):
         _fail(file, entry.key, f"probability: the raster is {image.shape[0]} x "
               f"{image.shape[1]}, the DEM {grid.shape[0]} x {grid.shape[1]}", entry.values)
