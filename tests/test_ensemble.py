@@ -107,7 +107,7 @@ def test_serial_maps_are_the_statistics_of_the_runs(serial):
     stem = path.parent / "out" / "ens"
     with xr.open_dataset(f"{stem}_hazard.nc") as ds:
         assert ds.sizes["run"] == 6 and list(ds["run_status"].values) == ["ok"] * 6
-        assert np.allclose(ds["param_rheology.viscosity"].values,
+        assert np.allclose(ds["param_rheology_viscosity"].values,
                            [q["rheology.viscosity"] for q in result.parameters])
         assert json.loads(str(ds["param_vent"].values[0])) == result.parameters[0]["vent"]
         assert np.array_equal(ds["probability"].values.ravel(), p)
@@ -317,3 +317,15 @@ def test_a_vent_probability_raster_draws_nodes_in_proportion(tmp_path):
     write(image)
     with pytest.raises(EnsembleError, match="vent probability: puts vents on boundary"):
         Ensemble(path, grid=grid)
+
+
+def test_the_hazard_file_passes_the_cf_checker(serial, tmp_path):
+    pytest.importorskip("compliance_checker")
+    sys.path.insert(0, str(ROOT / "tests" / "io"))
+    try:
+        from test_cf import cf_check
+    finally:
+        sys.path.pop(0)
+    path, _ = serial
+    report = cf_check(path.parent / "out" / "ens_hazard.nc", tmp_path)
+    assert report == {"errors": [], "warnings": []}

@@ -5,7 +5,8 @@ In the output folder, ``<stem>`` the ensemble file's name without ``.toml``:
 - ``<stem>_hazard.nc``: the maps of :data:`~landlab_lava.ensemble.run.MAPS`
   on ``(y, x)`` with the DEM's CRS as a ``spatial_ref`` grid mapping, and
   the run table on dimension ``run``: one variable per varied parameter
-  (``param_<key>``; a number, or its JSON text for a vent position or a
+  (``param_<key>``, the key's dots as underscores, the key itself in the
+  attribute ``ensemble_key``; a number, or its JSON text for a vent position or a
   curve), ``run_status`` (``ok``/``failed``), ``run_attempts``,
   ``run_error`` (empty for runs that finished): the failed-run table is the
   runs whose status is ``failed``;
@@ -19,13 +20,25 @@ In the output folder, ``<stem>`` the ensemble file's name without ``.toml``:
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 
 from .run import MAPS
 
-__all__ = ["write_products"]
+__all__ = ["write_products", "parameter_variable"]
+
+
+def parameter_variable(key):
+    """The netCDF variable of a ``[vary]`` key: ``param_`` and the key, CF-safe.
+
+    Examples
+    --------
+    >>> parameter_variable("rheology.viscosity")
+    'param_rheology_viscosity'
+    """
+    return "param_" + re.sub(r"[^A-Za-z0-9_]", "_", key)
 
 
 def _param_column(values):
@@ -82,22 +95,29 @@ def write_products(result):
                            dtype=object), {"long_name": "the error of a failed run"})
     for entry in ensemble.entries:
         values = [p[entry.key] for p in result.parameters]
-        data_vars[f"param_{entry.key}"] = xr.Variable(
+        data_vars[parameter_variable(entry.key)] = xr.Variable(
             ("run",), _param_column(values),
-            {"long_name": f"the run's {entry.key} ([vary] {entry.key}: {entry.kind})"})
+            {"long_name": f"the run's {entry.key} ([vary] {entry.key}: {entry.kind})",
+             "ensemble_key": entry.key})
     ds = xr.Dataset(
         data_vars,
-        coords={"x": ("x", x, {"units": "m", "long_name": "x of node", "axis": "X"}),
-                "y": ("y", y, {"units": "m", "long_name": "y of node", "axis": "Y"}),
+        coords={"x": ("x", x, {"units": "m", "long_name": "x of node", "axis": "X",
+                               "standard_name": "projection_x_coordinate"}),
+                "y": ("y", y, {"units": "m", "long_name": "y of node", "axis": "Y",
+                               "standard_name": "projection_y_coordinate"}),
                 "run": ("run", np.arange(n, dtype=np.int32), {"long_name": "run number"})},
         attrs={"Conventions": "CF-1.8", "source": "landlab-lava ensemble",
                "title": ensemble.title, "ensemble_file": ensemble.path.name,
                "base_scene": ensemble.base.name, "runs": n, "seed": ensemble.seed,
                "threshold_m": ensemble.threshold, "runs_ok": result.n_ok,
-               "runs_failed": len(result.failed)})
+               "runs_failed": len(result.failed),
+               "history": f"landlab-lava ensemble {ensemble.path.name}"})
     path = folder / f"{stem}_hazard.nc"
+    encoding = {name: {"_FillValue": None} for name in ds.variables
+                if name not in MAPS and ds[name].dtype != object}
     files.append(_safe_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4",
-                                                             format="NETCDF4")))
+                                                             format="NETCDF4",
+                                                             encoding=encoding)))
     for name, (units, long_name) in MAPS.items():
         files.append(write_raster(grid, result.maps[name], folder / f"{stem}_{name}.tif",
                                   units=units, description=long_name))
