@@ -270,7 +270,11 @@ def _client(scheduler, workers):
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError, ValueError, TypeError) as error:
+            raise OSError(f"scheduler: cannot connect to {scheduler!r}: "
+                          f"{' '.join(str(error).split())}") from None
     # the workers import this package from where the driver does (a checkout
     # not installed included): its folder goes first on their PYTHONPATH
     root = str(Path(__file__).resolve().parents[2])
@@ -417,8 +421,15 @@ def run_ensemble(ensemble, output=None, scheduler=None, workers=None, serial=Fal
 
             client, cluster = _client(scheduler, workers or 2)
             try:
-                client.register_plugin(WarmUpPlugin())
-                info = client.run(_worker_info)
+                try:
+                    client.register_plugin(WarmUpPlugin())
+                    info = client.run(_worker_info)
+                except Exception as error:  # noqa: BLE001 - say what to do, in one line
+                    raise OSError(
+                        "scheduler: its workers cannot run landlab-lava (install it on "
+                        f"them, with the same version): {_error_text(error)}") from None
+                if not info:
+                    raise OSError(f"scheduler {scheduler!r}: has no workers")
                 warm = {w: i["warm_up_s"] for w, i in info.items()}
                 modules = sorted({i["module"] for i in info.values()})
                 run_start = time.perf_counter()
