@@ -16,7 +16,7 @@ pytest.importorskip("distributed")
 from landlab_lava.ensemble import Ensemble, EnsembleError, MAPS, run_ensemble  # noqa: E402
 from landlab_lava.ensemble import run as ensemble_run  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SCENE = """
 [dem]
