@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 from landlab import RasterModelGrid
 from landlab.grid.nodestatus import NodeStatus
 
-from landlab_lava import LavaFlow, Thermal, Vent
+from landlab_lava import LavaFlow, LavaFlowInstabilityError, Thermal, Vent
 from landlab_lava.grids.raster_fields import NodeRaster, node_fields, particles_to_nodes
 from landlab_lava.grids.terrain import EXIT, FLOW, WALL
 from landlab_lava.rheology import Newtonian
@@ -42,7 +42,7 @@ from landlab_lava.methods.sph.emission import CLEARANCE, VentEmitter, check_emis
 
 #: The methods every property runs for; the sheet method joins this list when
 #: it lands (it takes no particle_spacing: see _lava_flow_kwargs).
-METHODS = ["wcsph", "implicit"]
+METHODS = ["wcsph", "implicit", "sheet"]
 
 #: Largest number of particles a scene may erupt in one example, unless its
 #: rate is meant to be refused (kept small for time).
@@ -140,8 +140,9 @@ def _prepare(grid, vent, method, scene):
     # (LavaFlow checks the vent's disc, temperature and speed; its first
     # run_one_step the particles the run will emit)
     lava = LavaFlow(grid, vents=[vent], **_lava_flow_kwargs(method, scene))
-    check_emission([vent], lava.particle_spacing, lava.time, lava.time + scene["duration"],
-                   lava.stats["n_particles"])
+    if method != "sheet":
+        check_emission([vent], lava.particle_spacing, lava.time,
+                       lava.time + scene["duration"], lava.stats["n_particles"])
     return lava
 
 
@@ -150,7 +151,33 @@ NAMES = ("vents[0]", "radius", "effusion_rate", "topographic__elevation", "x, y"
          "temperature", "viscosity", "particle_spacing", "grid")
 
 
+def _assert_sane_sheet(lava, grid, scene, vent):
+    """The sheet: exact volume bookkeeping on the grid, the same fields."""
+    stats = lava.stats
+    at = grid.at_node
+    thickness = at["lava__thickness"]
+    assert np.all(np.isfinite(thickness)) and np.all(thickness >= 0.0)
+    assert np.all(at["lava__max_thickness"] >= thickness)
+    volume = thickness.sum() * grid.dx * grid.dy
+    expected = stats["erupted_volume"] + stats["added_volume"] - stats["lost_volume"]
+    assert volume == pytest.approx(expected, rel=1e-9, abs=1e-12 * max(expected, 1.0))
+    assert stats["erupted_volume"] == pytest.approx(
+        vent.effusion_rate * scene["duration"], rel=1e-9, abs=1e-300)
+    assert stats["lost_volume"] >= 0.0
+    lava_here = thickness > 0
+    mean = at["lava__mean_temperature"]
+    assert np.all(np.isfinite(mean[lava_here]))
+    bounds = [vent.temperature]
+    if lava.thermal is not None:
+        bounds += [lava.thermal.air_temperature, lava.thermal.ground_temperature]
+    if lava_here.any():
+        assert mean[lava_here].min() >= min(bounds) - 1e-6
+        assert mean[lava_here].max() <= max(bounds) + 1e-6
+
+
 def _assert_sane(lava, grid, scene, vent):
+    if lava.stats["method"] == "sheet":
+        return _assert_sane_sheet(lava, grid, scene, vent)
     stats = lava.stats
     vp = lava.particle_spacing**3
     n = stats["n_particles"]
@@ -201,9 +228,20 @@ def _run_or_refuse(method, scene):
         for name, values in before.items():
             np.testing.assert_array_equal(after[name], values)
         return
-    # the memory bound must refuse an extreme rate that runs at all
-    assert scene["rate_kind"] != "extreme" or scene["duration"] == 0.0
-    lava.run_one_step(scene["duration"])
+    # the memory bound must refuse an extreme rate that runs at all (the
+    # particle methods; the sheet holds any volume on its nodes)
+    assert method == "sheet" or scene["rate_kind"] != "extreme" or scene["duration"] == 0.0
+    try:
+        lava.run_one_step(scene["duration"])
+    except LavaFlowInstabilityError:
+        # the sheet may stop, with a clear error, only where it had said the
+        # scene is outside lubrication's validity (inviscid lava at absurd
+        # rates); its fields keep the last completed call
+        if method != "sheet" or lava.stats["sheet_valid"]:
+            raise
+        event("stopped: outside the sheet's validity")
+        assert np.all(np.isfinite(grid.at_node["lava__thickness"]))
+        return
     event(f"ran: {'no lava' if lava.stats['n_particles'] == 0 else 'lava'}")
     assert lava.time == pytest.approx(scene["duration"], rel=1e-12, abs=1e-15)
     _assert_sane(lava, grid, scene, vent)
@@ -265,6 +303,8 @@ def test_bad_values_are_refused_naming_the_parameter(method, data):
     value = data.draw(st.sampled_from(table[name]))
     before = _fields(grid)
     kwargs = dict(particle_spacing=0.5, rheology=Newtonian(1e3), method=method)
+    if method == "sheet" and name != "particle_spacing":
+        del kwargs["particle_spacing"]  # (the sheet's resolution is the grid's)
     vent = dict(x=2.0, y=2.0, effusion_rate=1.0)
     if where == "component":
         kwargs[name] = value
@@ -284,8 +324,9 @@ def test_bad_values_are_refused_naming_the_parameter(method, data):
 def test_bad_steps_are_refused_and_change_nothing(method, dt):
     grid = RasterModelGrid((5, 5), xy_spacing=1.0)
     grid.add_zeros("topographic__elevation", at="node")
+    spacing = {} if method == "sheet" else {"particle_spacing": 0.5}
     lava = LavaFlow(grid, vents=[Vent(x=2.0, y=2.0, effusion_rate=1.0)],
-                    particle_spacing=0.5, rheology=Newtonian(1e3), method=method)
+                    rheology=Newtonian(1e3), method=method, **spacing)
     with pytest.raises(ValueError, match="dt"):
         lava.run_one_step(dt)
     assert lava.time == 0.0 and lava.stats["steps"] == 0 and lava.stats["n_particles"] == 0
