@@ -48,6 +48,7 @@ from ..errors import LavaFlowInstabilityError
 from .sph.bundles import PairTerms
 from .sph.integrate import step_limits
 from .sph.operators import (Pairs, density_error, divergence, lattice_kernel_sum,
+                            lattice_wall_ratio,
                             pair_factors, pressure_accelerations, pressure_diagonal,
                             summation_density, viscous_solve, viscous_weights, wall_terms)
 from .sph.passes import interaction_rates
@@ -89,6 +90,7 @@ class Implicit(SPHMethod):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._lattice_sum = lattice_kernel_sum(self.spacing, self.h)
+        self._wall_ratio = lattice_wall_ratio(self.spacing, self.h, self.ground().table)
         # the viscosity is solved, not a pair term; no sound speed, no noise to damp
         self.pair_terms = PairTerms(
             conduction=self.thermal is not None and self.thermal.conductivity > 0.0,
@@ -181,19 +183,21 @@ class Implicit(SPHMethod):
         ground = self.ground()
         offsets, neighbours = self.column_grid.neighbour_lists(x, y, z)
         # the pressure holds the density of the particles as they stand
-        # (IISPH): with the continuity density, expansions at the surface and
-        # the front accumulated and the lava swelled (3 % on the Huppert case,
-        # its front 10 % ahead instead of 4 %)
+        # (IISPH), the summation density everywhere, the ground's and walls'
+        # hidden share made up for as lava on its lattice needs
+        # (.sph.operators.lattice_wall_ratio). The continuity density does not see the
+        # particles drift apart: with it (anywhere, or only within reach of
+        # the ground, where nearly every particle of a thin flow is) the
+        # particles by the ground stood 4-6 % below the rest density while
+        # the pressure held them at it, the lava swelled and the Huppert
+        # front ran 7 % ahead at 3 s and 11 % at 20 s (5 cm), 2.5-4 % now
         factors = np.empty(neighbours.shape[0])
         distance2 = np.empty(neighbours.shape[0])
         pair_factors(x, y, z, self.h, offsets, neighbours, factors, distance2)
         pairs = Pairs(offsets, neighbours, factors, distance2)
-        hidden = np.empty(n)
         standing = summation_density(x, y, z, self.mass, self.h, pairs, self._lattice_sum,
-                                     ground, np.empty(n), hidden)
-        # within reach of the ground or a wall the sum leans on the wall's
-        # continuum share; there the continuity density is the better measure
-        standing = np.where(hidden > 0.0, p.density, standing)
+                                     ground, np.empty(n), np.empty(n), self.spacing,
+                                     self._wall_ratio)
         # incompressible: every particle's volume in the operators is m / rho0
         density = np.full(n, self.rest_density)
         weights = viscous_weights(density, viscosity, self.mass, self.h, pairs,

@@ -302,10 +302,11 @@ def test_output_written_before_an_instability_stays_readable(tmp_path, method):
 def test_summation_density_is_the_rest_density_on_the_lattice():
     """A resting block on the lattice it was added on reads the rest density
     inside (exactly: the sum is normalised on that lattice) and less at its
-    top. Its first layer on the ground reads about 4 % high (the wall's share
-    is a continuum, the lattice is not): where the wall is within reach the
-    implicit scheme holds the continuity density instead."""
-    from landlab_lava.methods.sph.operators import lattice_kernel_sum, summation_density
+    top. Its layers on the ground read it too: the wall's hidden share, a
+    continuum, is scaled to the lattice (:func:`lattice_wall_ratio`; with
+    the continuum share alone the first layer read 3.7 % high)."""
+    from landlab_lava.methods.sph.operators import (lattice_kernel_sum, lattice_wall_ratio,
+                                                    summation_density)
 
     s, rho0 = 0.1, 2500.0
     h = 1.2 * s
@@ -322,8 +323,10 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     pair_factors(x, y, z, h, offsets, neighbours, np.empty(neighbours.size), distance2)
     hidden = np.empty(x.size)
     pairs = Pairs(offsets, neighbours, np.empty(neighbours.size), distance2)
+    ground = ground_bundle(terrain, h)
     rho = summation_density(x, y, z, rho0 * s**3, h, pairs, lattice_kernel_sum(s, h),
-                            ground_bundle(terrain, h), np.empty(x.size), hidden)
+                            ground, np.empty(x.size), hidden, s,
+                            lattice_wall_ratio(s, h, ground.table))
     inner = ((x > 0.2 + 2.5 * s) & (x < 0.9 - 2.5 * s) & (y > 0.2 + 2.5 * s)
              & (y < 0.9 - 2.5 * s))
     deep = inner & (z > 2.5 * s) & (z < 5.0 * s)
@@ -331,5 +334,7 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     top = inner & (z > 7.0 * s)
     np.testing.assert_allclose(rho[deep], rho0, rtol=1e-12)
     assert (hidden[deep] == 0.0).all() and (hidden[low] > 0.0).all()
-    assert np.abs(rho[low] / rho0 - 1.0).max() < 0.05
+    assert np.abs(rho[low] / rho0 - 1.0).max() < 1e-9
+    second = inner & (z > s) & (z < 2.0 * s)
+    assert np.abs(rho[second] / rho0 - 1.0).max() < 1e-9
     assert (rho[top] < 0.9 * rho0).all()

@@ -109,15 +109,69 @@ def lattice_kernel_sum(spacing, h):
     return float(spacing**3 * w.sum())
 
 
+def lattice_wall_ratio(spacing, h, table, layers=None):
+    """``r_k = G_lattice / G`` at the distances ``d_k = (k + 1/2) s`` of the
+    layers of lava added on its lattice over a plane: the share of the
+    lattice's kernel sum the plane hides (the layers beyond it), over the
+    continuum share ``G(d_k)`` (:func:`~.ground.hidden_share`).
+    :func:`summation_density` scales ``G`` by ``r`` (interpolated in ``d``),
+    so that lava on its lattice by the ground or a wall reads the rest
+    density, as it does inside (with ``G`` alone its first layer read 3.7 %
+    high and was pushed off the ground, the lava swelling).
+
+    Examples
+    --------
+    >>> from landlab_lava.methods.sph.ground import wall_tables
+    >>> from landlab_lava.methods.sph.operators import lattice_wall_ratio
+    >>> r = lattice_wall_ratio(1.0, 1.2, wall_tables())
+    >>> r.shape, bool(0.8 < r[0] < 0.9)
+    ((2,), True)
+    """
+    reach = int(np.ceil(2.0 * h / spacing))
+    k = np.arange(-reach, reach + 1)
+    a, b = np.meshgrid(k, k, indexing="ij")
+    in_plane = (a * a + b * b).ravel()
+    layer_sum = np.empty(k.size)
+    for m, j in enumerate(k):
+        q = spacing * np.sqrt(in_plane + j * j) / h
+        t = np.clip(1.0 - 0.5 * q, 0.0, None)
+        layer_sum[m] = (spacing**3 * 21.0 / (16.0 * np.pi * h**3) * t**4 * (1.0 + 2.0 * q)).sum()
+    total = layer_sum.sum()
+    n = layers if layers is not None else int(np.ceil(2.0 * h / spacing - 0.5))
+    ratio = np.ones(max(n, 1))
+    for layer in range(n):
+        hidden_lattice = layer_sum[k < -layer].sum() / total
+        d = (layer + 0.5) * spacing
+        hidden = hidden_share(d, h, table)
+        ratio[layer] = hidden_lattice / hidden if hidden > 0.0 else 1.0
+    return ratio
+
+
+@njit(cache=True, inline="always")
+def _wall_ratio(d, spacing, ratio):
+    u = d / spacing - 0.5
+    last = ratio.shape[0] - 1
+    if u <= 0.0:
+        return ratio[0]
+    if u >= last:
+        return ratio[last]
+    k = int(u)
+    f = u - k
+    return (1.0 - f) * ratio[k] + f * ratio[k + 1]
+
+
 @njit(parallel=True, cache=True)
-def summation_density(x, y, z, mass, h, pairs, lattice_sum, ground, out, hidden_out):
+def summation_density(x, y, z, mass, h, pairs, lattice_sum, ground, out, hidden_out,
+                      spacing, wall_ratio):
     """``out_i = m sum_j W_ij / (L (1 - G_i))``, self included: the density
     of the particles as they stand, with ``G_i`` the share of the kernel the
-    ground and walls hide (:func:`~.ground.hidden_share`; at most 0.5 is
-    made up for) and ``L`` the :func:`lattice_kernel_sum`, so that lava on
-    its lattice is at ``m / s^3``, the rest density. A particle at a free
-    surface reads below it: nothing holds it there. ``hidden_out`` receives
-    ``G_i``."""
+    ground and walls hide (:func:`~.ground.hidden_share`, scaled by the
+    :func:`lattice_wall_ratio` ``wall_ratio`` of particles ``spacing``
+    apart; at most 0.5 is made up for) and ``L`` the
+    :func:`lattice_kernel_sum`, so that lava on its lattice is at ``m /
+    s^3``, the rest density, inside and by a wall. A particle at a free
+    surface reads below it: nothing holds it there. ``hidden_out``
+    receives ``G_i``."""
     offsets = pairs.offsets
     distance2 = pairs.distance2
     for i in prange(x.shape[0]):
@@ -127,7 +181,8 @@ def summation_density(x, y, z, mass, h, pairs, lattice_sum, ground, out, hidden_
         planes = boundary_planes(x[i], y[i], z[i], ground)
         hidden = 0.0
         for p in range(N_PLANES):
-            hidden += hidden_share(planes[p][0], h, ground.table)
+            d = planes[p][0]
+            hidden += hidden_share(d, h, ground.table) * _wall_ratio(d, spacing, wall_ratio)
         out[i] = mass * total / (lattice_sum * (1.0 - min(hidden, 0.5)))
         hidden_out[i] = hidden
     return out
