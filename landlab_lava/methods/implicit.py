@@ -13,7 +13,8 @@ emission, column grid, viscosity and heat of
    pressure correction: the pressure of a slow viscous flow changes little
    from step to step, so the split between viscosity and pressure costs
    little accuracy however large ``dt`` is);
-3. the pressure ``p`` that makes ``v = v* + dt (a^p(p) - a^p(p_old))``
+3. the pressure ``p`` that makes ``v = v* + dt M^-1 (a^p(p) - a^p(p_old))``
+   (``M`` the viscous operator's diagonal, see :meth:`Implicit.solve`)
    keep every particle at the rest density (IISPH, Ihmsen et al. 2014), by
    conjugate gradients on the particles under pressure
    (:func:`pressure_solve`);
@@ -223,15 +224,33 @@ class Implicit(SPHMethod):
                 "viscosity solve did not converge", self.steps, self.time,
                 f"conjugate gradients left a relative residual {residual:.3g} > "
                 f"{VISCOSITY_TOLERANCE:g} after {iterations} iterations", 0.5 * dt)
-        base = velocity - dt * old_push
+        # the pressure's change over the step acts through the viscous
+        # operator's diagonal M_i = 1 + dt (sum_j w_ij + tr D_i / 3), a Jacobi
+        # approximation of the Stokes Schur complement dt^2 D (I + dt (L +
+        # D))^-1 D^T (see PressureOperator). Without it (M = I) the solved
+        # increment came out dt |L| times too small where dt |L| >> 1: the
+        # pressure lagged the flow by ~dt nu / h^2 steps, the thicker past's
+        # pressure drove the front ahead (Huppert +5 % at 10 s, 3.75 cm), and
+        # 1e6 Pa s ran 2-5 % ahead of 1e4 Pa s at the scaled time. With a
+        # yield strength or a crust (a viscosity lagged from the last step's
+        # strain rate) the damped increment set particles jittering (0.1 m/s
+        # in a Bingham heap): there M = I still.
+        if self.strain:
+            damping = np.ones(n)
+        else:
+            rows = np.repeat(np.arange(n), np.diff(offsets))
+            damping = 1.0 / (1.0 + dt * (np.bincount(rows, weights, minlength=n)
+                                         + (drag[0] + drag[1] + drag[2]) / 3.0))
+        base = velocity - dt * damping * old_push
         # the density the prediction starts from, with only the share of the
         # old error this step corrects
         start = self.rest_density + (standing - self.rest_density) * \
             self.correction_fraction(dt)
-        operator = PressureOperator(x, y, z, density, dt, self.mass, pairs, wall_gradient)
+        operator = PressureOperator(x, y, z, density, dt, self.mass, pairs, wall_gradient,
+                                    damping)
         pressure[:], iterations = pressure_solve(operator, base, start, self.rest_density,
                                                  pressure)
-        velocity = base + dt * pressure_accelerations(
+        velocity = base + dt * damping * pressure_accelerations(
             x, y, z, density, pressure, self.mass, pairs, wall_gradient, np.empty((3, n)))
         predicted = start + dt * divergence(x, y, z, density, velocity, self.mass, pairs,
                                             wall_gradient, pair_rate, np.empty(n))
@@ -254,11 +273,16 @@ class Implicit(SPHMethod):
 
 
 class PressureOperator:
-    """The pressure system of one step, ``A q = dt^2 D D^T q`` for ``q = p /
-    rho^2``, its diagonal and the divergence ``D`` (see :mod:`.sph.operators`)."""
+    """The pressure system of one step, ``A q = dt^2 D M^-1 D^T q`` for ``q = p /
+    rho^2``, its diagonal and the divergence ``D`` (see :mod:`.sph.operators`);
+    ``damping`` is ``M^-1``, one value per particle (the inverse diagonal of
+    the viscous operator, or ones: plain IISPH). ``D M^-1 D^T`` is symmetric
+    positive semi-definite like ``D D^T``; conjugate gradients apply."""
 
-    def __init__(self, x, y, z, density, dt, mass, pairs, wall_gradient):
+    def __init__(self, x, y, z, density, dt, mass, pairs, wall_gradient, damping=None):
         self.args = (x, y, z, density)
+        n = x.shape[0]
+        self.damping = np.ones(n) if damping is None else damping
         self.dt = dt
         self.mass = mass
         self.pairs = pairs
@@ -273,6 +297,7 @@ class PressureOperator:
         # A q = dt^2 D D^T q = -dt^2 D a^p(q rho^2)
         pressure_accelerations(*self.args, q * self.scale, self.mass, self.pairs,
                                self.wall_gradient, self._push)
+        self._push *= self.damping
         return -self.dt * self.dt * self.divergence(self._push, self._work)
 
     def divergence(self, v, out):
@@ -283,9 +308,8 @@ class PressureOperator:
     def diagonal(self):
         """The diagonal of ``A`` in ``q`` (lone particles: 1, never under pressure)."""
         n = self.scale.shape[0]
-        diagonal = -self.scale * pressure_diagonal(*self.args, self.dt, self.mass,
-                                                   self.pairs, self.wall_gradient,
-                                                   np.empty(n))
+        diagonal = -self.scale * self.damping * pressure_diagonal(
+            *self.args, self.dt, self.mass, self.pairs, self.wall_gradient, np.empty(n))
         diagonal[diagonal <= 0.0] = 1.0
         return diagonal
 

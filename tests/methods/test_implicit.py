@@ -165,6 +165,58 @@ def test_auto_takes_implicit_for_stiff_lava_and_says_why():
     assert lava.stats["method"] == "wcsph"
 
 
+# ------------------------------------------- answers that converge (issue 12)
+def test_implicit_huppert_front_stays_on_the_similarity_solution():
+    """nu = 0.5 m2/s at 5 cm to 20 s: the 95 % volume front within 5 % of
+    Huppert's at 3, 10 and 20 s and not drifting ahead (it ran +7 %, +11 %,
+    +11 % when the pressure held the continuity density by the ground and
+    lagged the flow)."""
+    grid, lava = _huppert("implicit", 0.5)
+    errors = []
+    for t in (3.0, 10.0, 20.0):
+        lava.run_one_step(t - lava.time)
+        errors.append(_front_error(lava, 0.5)[0])
+    assert max(abs(e) for e in errors) < 0.05, errors
+    assert abs(errors[2] - errors[1]) < 0.02, errors
+    assert lava.stats["lost_volume"] == 0.0
+
+
+def test_implicit_fronts_scale_with_viscosity_without_inertia():
+    """1e4 Pa s at 8 s and 1e6 Pa s at 800 s are the same creeping flow: the
+    95 % volume fronts within 1 % (3.4 % apart when the pressure lagged the
+    flow by ~dt nu / h^2 steps)."""
+    fronts = []
+    for mu, t in ((1e4, 8.0), (1e6, 800.0)):
+        grid, lava = _huppert("implicit", mu / 2500.0)
+        lava.run_one_step(t)
+        error, r_theory = _front_error(lava, mu / 2500.0)
+        fronts.append(r_theory * (1.0 + error))
+    assert abs(fronts[1] / fronts[0] - 1.0) < 0.01, fronts
+
+
+def test_implicit_bingham_heap_stops_at_the_yield_radius():
+    """A Bingham heap (500 Pa, 10 cm particles) with the implicit method: the
+    outermost particle within 5 % of the yield radius R = (15 V / (8 pi
+    sqrt(2 tau / (rho g))))^(2/5) at 2 s and 20 s (+11 % and +14 % when
+    the pressure held the continuity density by the ground)."""
+    from landlab_lava.rheology import Bingham
+
+    tau, rho, spacing = 500.0, 2500.0, 0.1
+    grid = RasterModelGrid((49, 49), xy_spacing=0.1)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=spacing, density=rho,
+                    rheology=Bingham(Newtonian(100.0), tau), thermal=False,
+                    method="implicit")
+    lava.add_lava(x=2.4, y=2.4, radius=0.8, height=0.6)
+    volume = lava.stats["added_volume"]
+    radius = (15 * volume / (8 * math.pi * math.sqrt(2 * tau / (rho * GRAVITY)))) ** 0.4
+    for t in (2.0, 20.0):
+        lava.run_one_step(t - lava.time)
+        p = lava.particles
+        outer = np.hypot(p.x.values - 2.4, p.y.values - 2.4).max() + 0.5 * spacing
+        assert abs(outer / radius - 1.0) < 0.05, (t, outer, radius)
+
+
 # ------------------------------------------------------------- Poiseuille
 def _shaft(spacing=0.025, nu=1.0, factor=50.0):
     """Plane Poiseuille flow (Morris et al. 1997): lava falling between two
