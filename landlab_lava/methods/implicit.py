@@ -343,7 +343,15 @@ def pressure_solve(operator, base, start, rest_density, pressure):
         while (np.abs(residual).max(initial=0.0) > target
                and iterations < MAX_PRESSURE_ITERATIONS):
             product = np.where(active, operator(direction), 0.0)
-            alpha = rz / float(direction @ product)
+            curvature = float(direction @ product)
+            if not curvature > 0.0 or not math.isfinite(curvature):
+                # a direction the pressure cannot act in (an excess in the
+                # null space of D M^-1 D^T, e.g. lava that the ground's
+                # continuity share alone compresses): stop here rather than
+                # divide by zero (an earlier version overflowed to NaN on a
+                # DEM); the caller's check reports what is left
+                break
+            alpha = rz / curvature
             q += alpha * direction
             residual -= alpha * product
             z_vec = residual / diagonal

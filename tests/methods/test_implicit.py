@@ -217,6 +217,30 @@ def test_implicit_bingham_heap_stops_at_the_yield_radius():
         assert abs(outer / radius - 1.0) < 0.05, (t, outer, radius)
 
 
+def test_pressure_solve_stops_finite_on_an_excess_it_cannot_act_on():
+    """An excess in the null space of the pressure operator (nothing the
+    pressure does changes it) leaves finite pressures, not an overflow to
+    NaN (as on a DEM with the continuity density by the ground)."""
+
+    class Null:
+        dt = 0.1
+        scale = np.full(4, 2500.0**2)
+
+        def __call__(self, q):
+            return np.zeros_like(q)
+
+        def divergence(self, v, out):
+            out[:] = 0.0
+            return out
+
+        def diagonal(self):
+            return np.ones(4)
+
+    start = np.full(4, 2500.0 * 1.01)  # 1 % compressed
+    pressure = scheme.pressure_solve(Null(), np.zeros((3, 4)), start, 2500.0, np.zeros(4))[0]
+    assert np.isfinite(pressure).all()
+
+
 # ------------------------------------------------------------- Poiseuille
 def _shaft(spacing=0.025, nu=1.0, factor=50.0):
     """Plane Poiseuille flow (Morris et al. 1997): lava falling between two
