@@ -60,6 +60,7 @@ import os
 import struct
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -317,7 +318,8 @@ def read_checkpoint(path):
             raise
         fail(f"is damaged or not a checkpoint ({error})")
     except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, KeyError,
-            NotImplementedError, RuntimeError) as error:
+            NotImplementedError, RuntimeError, zlib.error) as error:
+        # (zlib.error: a damaged byte inside a deflated member)
         fail(f"is truncated or damaged ({type(error).__name__}: {error})")
     if _META not in members or _TREE not in members:
         fail("is not a landlab-lava checkpoint (no __meta__ or __tree__)")
