@@ -41,7 +41,10 @@ def test_closing_every_node_is_a_clear_error():
 
 def test_a_coupled_diffuser_changes_where_the_lava_goes():
     """A ridge across the slope diverts the lava; diffused away between
-    steps by LinearDiffuser, it no longer does."""
+    steps by LinearDiffuser, it no longer does. (The explicit method: in this
+    sheet one or two particles thick the implicit one spreads the lava more
+    slowly since its pressure holds the summation density, so the
+    difference is smaller there: 0.10 m against 0.58 m in mean x.)"""
     def run(coupled):
         grid = RasterModelGrid((16, 24), xy_spacing=1.0)
         x, y = grid.x_of_node, grid.y_of_node
@@ -51,7 +54,7 @@ def test_a_coupled_diffuser_changes_where_the_lava_goes():
         diffuser = LinearDiffuser(grid, linear_diffusivity=2.0)
         lava = LavaFlow(grid, vents=[Vent(x=4.0, y=5.0, effusion_rate=1.0, radius=1.0)],
                         particle_spacing=0.5, rheology=Newtonian(1e2), thermal=False,
-                        method="implicit")
+                        method="wcsph")
         for _ in range(10):
             if coupled:
                 diffuser.run_one_step(1.0)

@@ -165,6 +165,82 @@ def test_auto_takes_implicit_for_stiff_lava_and_says_why():
     assert lava.stats["method"] == "wcsph"
 
 
+# ------------------------------------------- answers that converge (issue 12)
+def test_implicit_huppert_front_stays_on_the_similarity_solution():
+    """nu = 0.5 m2/s at 5 cm to 20 s: the 95 % volume front within 5 % of
+    Huppert's at 3, 10 and 20 s and not drifting ahead (it ran +7 %, +11 %,
+    +11 % when the pressure held the continuity density by the ground and
+    lagged the flow)."""
+    grid, lava = _huppert("implicit", 0.5)
+    errors = []
+    for t in (3.0, 10.0, 20.0):
+        lava.run_one_step(t - lava.time)
+        errors.append(_front_error(lava, 0.5)[0])
+    assert max(abs(e) for e in errors) < 0.05, errors
+    assert abs(errors[2] - errors[1]) < 0.02, errors
+    assert lava.stats["lost_volume"] == 0.0
+
+
+def test_implicit_fronts_scale_with_viscosity_without_inertia():
+    """1e4 Pa s at 8 s and 1e6 Pa s at 800 s are the same creeping flow: the
+    95 % volume fronts within 1 % (3.4 % apart when the pressure lagged the
+    flow by ~dt nu / h^2 steps)."""
+    fronts = []
+    for mu, t in ((1e4, 8.0), (1e6, 800.0)):
+        grid, lava = _huppert("implicit", mu / 2500.0)
+        lava.run_one_step(t)
+        error, r_theory = _front_error(lava, mu / 2500.0)
+        fronts.append(r_theory * (1.0 + error))
+    assert abs(fronts[1] / fronts[0] - 1.0) < 0.01, fronts
+
+
+def test_implicit_bingham_heap_stops_at_the_yield_radius():
+    """A Bingham heap (500 Pa, 10 cm particles) with the implicit method: the
+    outermost particle within 5 % of the yield radius R = (15 V / (8 pi
+    sqrt(2 tau / (rho g))))^(2/5) at 2 s and 20 s (+11 % and +14 % when
+    the pressure held the continuity density by the ground)."""
+    from landlab_lava.rheology import Bingham
+
+    tau, rho, spacing = 500.0, 2500.0, 0.1
+    grid = RasterModelGrid((49, 49), xy_spacing=0.1)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=spacing, density=rho,
+                    rheology=Bingham(Newtonian(100.0), tau), thermal=False,
+                    method="implicit")
+    lava.add_lava(x=2.4, y=2.4, radius=0.8, height=0.6)
+    volume = lava.stats["added_volume"]
+    radius = (15 * volume / (8 * math.pi * math.sqrt(2 * tau / (rho * GRAVITY)))) ** 0.4
+    for t in (2.0, 20.0):
+        lava.run_one_step(t - lava.time)
+        p = lava.particles
+        outer = np.hypot(p.x.values - 2.4, p.y.values - 2.4).max() + 0.5 * spacing
+        assert abs(outer / radius - 1.0) < 0.05, (t, outer, radius)
+
+
+def test_pressure_solve_stops_finite_on_an_excess_it_cannot_act_on():
+    """An excess in the null space of the pressure operator (nothing the
+    pressure does changes it) leaves finite pressures, not an overflow to
+    NaN (as on a DEM with the continuity density by the ground)."""
+
+    class Null:
+        dt = 0.1
+        scale = np.full(4, 2500.0**2)
+
+        def __call__(self, q):
+            return np.zeros_like(q)
+
+        def divergence(self, v, out):
+            out[:] = 0.0
+            return out
+
+        def diagonal(self):
+            return np.ones(4)
+
+    start = np.full(4, 2500.0 * 1.01)  # 1 % compressed
+    pressure = scheme.pressure_solve(Null(), np.zeros((3, 4)), start, 2500.0, np.zeros(4))[0]
+    assert np.isfinite(pressure).all()
+
+
 # ------------------------------------------------------------- Poiseuille
 def _shaft(spacing=0.025, nu=1.0, factor=50.0):
     """Plane Poiseuille flow (Morris et al. 1997): lava falling between two
@@ -302,10 +378,11 @@ def test_output_written_before_an_instability_stays_readable(tmp_path, method):
 def test_summation_density_is_the_rest_density_on_the_lattice():
     """A resting block on the lattice it was added on reads the rest density
     inside (exactly: the sum is normalised on that lattice) and less at its
-    top. Its first layer on the ground reads about 4 % high (the wall's share
-    is a continuum, the lattice is not): where the wall is within reach the
-    implicit scheme holds the continuity density instead."""
-    from landlab_lava.methods.sph.operators import lattice_kernel_sum, summation_density
+    top. Its layers on the ground read it too: the wall's hidden share, a
+    continuum, is scaled to the lattice (:func:`lattice_wall_ratio`; with
+    the continuum share alone the first layer read 3.7 % high)."""
+    from landlab_lava.methods.sph.operators import (lattice_kernel_sum, lattice_wall_ratio,
+                                                    summation_density)
 
     s, rho0 = 0.1, 2500.0
     h = 1.2 * s
@@ -322,8 +399,10 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     pair_factors(x, y, z, h, offsets, neighbours, np.empty(neighbours.size), distance2)
     hidden = np.empty(x.size)
     pairs = Pairs(offsets, neighbours, np.empty(neighbours.size), distance2)
+    ground = ground_bundle(terrain, h)
     rho = summation_density(x, y, z, rho0 * s**3, h, pairs, lattice_kernel_sum(s, h),
-                            ground_bundle(terrain, h), np.empty(x.size), hidden)
+                            ground, np.empty(x.size), hidden, s,
+                            lattice_wall_ratio(s, h, ground.table))
     inner = ((x > 0.2 + 2.5 * s) & (x < 0.9 - 2.5 * s) & (y > 0.2 + 2.5 * s)
              & (y < 0.9 - 2.5 * s))
     deep = inner & (z > 2.5 * s) & (z < 5.0 * s)
@@ -331,5 +410,7 @@ def test_summation_density_is_the_rest_density_on_the_lattice():
     top = inner & (z > 7.0 * s)
     np.testing.assert_allclose(rho[deep], rho0, rtol=1e-12)
     assert (hidden[deep] == 0.0).all() and (hidden[low] > 0.0).all()
-    assert np.abs(rho[low] / rho0 - 1.0).max() < 0.05
+    assert np.abs(rho[low] / rho0 - 1.0).max() < 1e-9
+    second = inner & (z > s) & (z < 2.0 * s)
+    assert np.abs(rho[second] / rho0 - 1.0).max() < 1e-9
     assert (rho[top] < 0.9 * rho0).all()
