@@ -30,6 +30,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
@@ -51,7 +53,7 @@ def demo_volcano(factor=10.0, eruption=None, spacing=None):
     ``factor`` times the demo's duration; ``eruption`` (s) keeps the vent
     open longer than the demo's 90 s."""
     from landlab_lava import LavaFlow, Thermal, Vent, cli
-    from landlab_lava.rheology import VFT
+    from landlab_lava.rheology import Newtonian
     from landlab_lava.scenes import synthetic_volcano
     from landlab_lava.thermal import Crust
 
@@ -69,14 +71,35 @@ def demo_volcano(factor=10.0, eruption=None, spacing=None):
         f"{cli.DEMO_ERUPTION if eruption is None else eruption:g} s)")
 
 
-def sheet_month(**_):
-    """HOOK: the sheet method's month-long run (issue: the depth-averaged
-    method). Build a km-scale DEM (e.g. ``synthetic_volcano(shape=(201, 201),
-    spacing=50.0)``), a vent of tens of m3/s open for 30 days, and
-    ``LavaFlow(..., method="sheet")``; return ``(lava, 30 * 86400.0, label)``.
-    """
-    raise NotImplementedError("the sheet method has not landed yet: fill in "
-                              "benchmarks/soak.py sheet_month() when it does")
+def sheet_month(factor=None, eruption=None, **_):
+    """The sheet method for a simulated month on a real DEM: matplotlib's
+    Jacksboro fault DEM resampled to 50 m (``benchmarks/sheet_speed.py``),
+    5e6 Pa s lava at 1150 degC with heat transfer (the issue's mapped-flow
+    scene; VFT basalt at 72 Pa s is fast and thin there, Courant-bound at
+    ~0.1 s steps and outside lubrication's validity), from the highest node
+    of the DEM's central third at 80 m3/s for ``eruption`` s (default 30
+    days), through ``LavaFlow(method="sheet")``; ``factor`` scales the month."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from landlab import RasterModelGrid
+    from sheet_speed import jacksboro_50m
+
+    from landlab_lava import LavaFlow, Vent
+    from landlab_lava.rheology import Newtonian
+
+    terrain, _ = jacksboro_50m()
+    ny, nx = terrain.shape
+    grid = RasterModelGrid((ny, nx), xy_spacing=50.0)
+    grid.add_field("topographic__elevation", terrain.elevation.ravel().copy(), at="node")
+    z = terrain.elevation
+    sub = z[ny // 3: 2 * ny // 3, nx // 3: 2 * nx // 3]
+    r, c = np.unravel_index(np.argmax(sub), sub.shape)
+    month = 30 * 86400.0 * (1.0 if factor is None else factor / 10.0)
+    vent = Vent(x=(c + nx // 3) * 50.0, y=(r + ny // 3) * 50.0, effusion_rate=80.0,
+                temperature=1150.0, radius=50.0, stop=month if eruption is None else eruption)
+    lava = LavaFlow(grid, vents=[vent], rheology=Newtonian(5e6), method="sheet")
+    return lava, month, (f"sheet method, Jacksboro DEM at 50 m ({ny} x {nx} nodes), 80 m3/s "
+                         f"of 5e6 Pa s lava with heat for {vent.stop / 86400:.0f} days, "
+                         f"{month / 86400:.0f} simulated days")
 
 
 #: Scenarios by name: functions returning ``(lava, duration, label)``.
@@ -101,7 +124,8 @@ def soak(lava, duration, every, out=sys.stdout):
         stats = lava.stats
         steps, psteps = stats["steps"], float(stats.get("particle_steps", 0))
         interval = max(wall - wall0, 1e-9)
-        row = (t, wall, rss_mb(), stats["n_particles"], (steps - steps0) / interval,
+        size = stats["n_active"] if stats.get("method") == "sheet" else stats["n_particles"]
+        row = (t, wall, rss_mb(), size, (steps - steps0) / interval,
                (psteps - psteps0) / interval)
         rows.append(row)
         steps0, psteps0, wall0 = steps, psteps, wall
@@ -146,7 +170,8 @@ def main(argv=None):
     summary(rows)
     stats = lava.stats
     print(f"method {stats['method']}; erupted {stats['erupted_volume']:.1f} m3, lost "
-          f"{stats['lost_volume']:.1f} m3, {stats['n_solid']} solid particles")
+          f"{stats['lost_volume']:.1f} m3, {stats.get('n_solid', 0)} solid particles, "
+          f"{stats['n_active']} active (wet nodes for the sheet)")
     return 0
 
 

@@ -302,6 +302,27 @@ def test_non_finite_state_raises(method):
         lava.run_one_step(0.01)
 
 
+@pytest.mark.parametrize("method", ["wcsph", "implicit"])
+def test_a_non_finite_temperature_stops_the_run_before_it_spreads(method):
+    """One NaN particle temperature used to spread to all 625 particles in
+    1.5 s with no error, and lava__mean_temperature became NaN at 96 nodes:
+    the non-finite check now covers temperatures, and the fields keep the
+    last completed call."""
+    grid = RasterModelGrid((10, 10), xy_spacing=0.2)
+    grid.add_zeros("topographic__elevation", at="node")
+    lava = LavaFlow(grid, particle_spacing=0.1, rheology=Newtonian(100.0), thermal=True,
+                    method=method)
+    lava.add_lava(x=0.9, y=0.9, radius=0.3, height=0.3, temperature=1100.0)
+    lava.run_one_step(0.01)
+    before = grid.at_node["lava__mean_temperature"].copy()
+    lava.method.particles.temperature[5] = np.nan
+    with pytest.raises(LavaFlowInstabilityError, match="non-finite state") as info:
+        lava.run_one_step(0.5)
+    assert "temperature" in str(info.value)
+    np.testing.assert_array_equal(grid.at_node["lava__mean_temperature"], before)
+    assert np.isfinite(before[before == before]).all()
+
+
 def test_runaway_kinetic_energy_raises():
     grid, lava = _pool(sound_speed=1000.0)
     lava.method.particles.vx[5] = 50.0  # far above free fall from 0.3 m
