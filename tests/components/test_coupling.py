@@ -69,3 +69,19 @@ def test_a_coupled_diffuser_changes_where_the_lava_goes():
     # around it; with the ridge diffused it runs on down the slope
     assert (x_diffused > 10.0).sum() > (x_still > 10.0).sum() + 10
     assert x_diffused.mean() > x_still.mean() + 0.3
+
+
+def test_closing_nodes_under_the_lava_is_refused_and_changes_nothing():
+    grid = _plane()
+    lava = LavaFlow(grid, particle_spacing=0.5, thermal=False, method="implicit")
+    lava.add_lava(x=5.0, y=5.0, radius=1.0, height=0.5, temperature=1100.0)
+    before = lava.particles.x.values.copy()
+    node = grid.find_nearest_node((5.0, 5.0))
+    grid.status_at_node[node] = grid.BC_NODE_IS_CLOSED
+    with pytest.raises(ValueError, match="status_at_node: nodes were closed under"):
+        lava.run_one_step(0.1)
+    assert lava.time == 0.0
+    np.testing.assert_array_equal(lava.particles.x.values, before)
+    grid.status_at_node[node] = grid.BC_NODE_IS_CORE  # opened again: it runs
+    lava.run_one_step(0.1)
+    assert lava.time == 0.1

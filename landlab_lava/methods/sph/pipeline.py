@@ -289,6 +289,19 @@ class SPHMethod(LavaMethod):
             return
         deposit = self.terrain.ground - self._bare_ground
         new = Terrain(elevation, node_kinds(status), terrain.spacing, terrain.origin)
+        p = self.particles
+        if p.n:
+            # lava may not find itself inside a wall: nodes closed under it
+            dy, dx = terrain.spacing
+            y0, x0 = terrain.origin
+            ny, nx = new.kind.shape
+            c = np.clip(np.floor((p.x - x0) / dx + 0.5).astype(np.int64), 0, nx - 1)
+            r = np.clip(np.floor((p.y - y0) / dy + 0.5).astype(np.int64), 0, ny - 1)
+            inside = int(np.count_nonzero(new.kind[r, c] == WALL))
+            if inside:
+                raise ValueError(
+                    f"status_at_node: nodes were closed under {inside} lava particle(s); "
+                    "close only nodes the lava is not over (or open them again)")
         self._bare_ground = new.ground.copy()
         new.ground += deposit
         self.terrain = new
