@@ -1,5 +1,15 @@
-"""Viscous terms: the Morris laminar operator, Monaghan's artificial
-viscosity, and the seed's relaxation toward the neighbours' mean velocity."""
+"""Viscous pair terms: the Morris laminar operator and Monaghan's artificial
+viscosity.
+
+The seed's relaxation toward the neighbours' mean velocity (Stora et al.
+1999, section 2.3) is not a pair force: its rate ``alpha(T)`` is the law's
+(:class:`~landlab_lava.params.rheology.Stora1999`, on a copy per method in
+:class:`~landlab_lava.methods.sph.material.RelaxationMaterial`), the kernel
+mean velocity is a term of the interaction pass
+(:func:`~landlab_lava.methods.sph.passes.interaction_rates`, ``relaxation``),
+and the relaxation is integrated exactly by
+:func:`~landlab_lava.methods.sph.integrate.integrate`.
+"""
 from numba import njit
 
 
