@@ -336,7 +336,7 @@ def test_cool_and_solidify_kernels():
     skin = t - rng.uniform(0.0, 300.0, n)
     dt, rc, eps, hc, ta, tg, k, kg = 100.0, 3e6, 0.95, 10.0, 25.0, 25.0, 1.5, 1.0
     out, qs = np.zeros(n), np.zeros(n)
-    K.cool(act, n, h, t, skin, dt, rc, eps, hc, ta, 0.0, tg, k, kg, out, qs)
+    K.cool(act, n, h, t, skin, dt, K.HeatLaw(rc, eps, hc, ta, 0.0, tg, k, kg), out, qs)
     sb = K.STEFAN_BOLTZMANN
     q_s = eps * sb * ((skin + 273.15) ** 4 - (ta + 273.15) ** 4) + hc * (skin - ta)
     dq = 4 * eps * sb * (skin + 273.15) ** 3 + hc
@@ -347,7 +347,7 @@ def test_cool_and_solidify_kernels():
     np.testing.assert_allclose(out, ref, rtol=1e-13)
     np.testing.assert_allclose(qs, np.where(h > 0, q_s, 0.0), rtol=1e-13)
     out2, _ = np.zeros(n), np.zeros(n)
-    K.cool(act, n, h, t, skin, dt, rc, eps, hc, ta, 7.0, tg, 0.0, kg, out2, qs)
+    K.cool(act, n, h, t, skin, dt, K.HeatLaw(rc, eps, hc, ta, 7.0, tg, 0.0, kg), out2, qs)
     with np.errstate(divide="ignore", invalid="ignore"):
         ref2 = np.where(h > 0, t - dt * 7.0 * (skin - ta) / (rc * h + dt * 7.0), t)
     np.testing.assert_allclose(out2, ref2, rtol=1e-13)

@@ -21,6 +21,7 @@ Each kernel computes one formula, stated in its docstring, and is tested
 against a plain NumPy reference in ``tests/methods/test_sheet.py``.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -28,8 +29,16 @@ from numba import njit
 #: Kinds of node.
 CORE, OUTLET, WALL = 0, 1, 2
 
-STEFAN_BOLTZMANN = 5.670374419e-8
-KELVIN = 273.15
+from ...params.thermal import KELVIN, STEFAN_BOLTZMANN  # noqa: F401 (re-exported)
+from ..sph.terms.radiation import surface_flux
+
+#: The heat law of :func:`cool`: ``rho_c`` (J/m3/K), ``emissivity``,
+#: ``convection`` (W/m2/K), ``air`` temperature (degC), ``linear_coefficient``
+#: (W/m2/K; > 0 selects the seed's linear law), ``ground_temperature`` (degC),
+#: lava ``conductivity`` and ``ground_conductivity`` (W/m/K).
+HeatLaw = namedtuple("HeatLaw", ["rho_c", "emissivity", "convection", "air",
+                                 "linear_coefficient", "ground_temperature",
+                                 "conductivity", "ground_conductivity"])
 
 
 @njit(cache=True, inline="always")
@@ -515,17 +524,8 @@ def new_columns(act, n, volume, content, fixed, area, thickness_out, quantity_ou
     return lost
 
 
-@njit(cache=True, inline="always")
-def _skin_flux(ts, emissivity, convection, air):
-    tk = ts + KELVIN
-    ta = air + KELVIN
-    return emissivity * STEFAN_BOLTZMANN * (tk ** 4 - ta ** 4) + convection * (ts - air)
-
-
 @njit(cache=True)
-def cool(act, n, thickness, temperature, skin, dt, rho_c, emissivity, convection, air,
-         linear_coefficient, ground_temperature, conductivity, ground_conductivity,
-         temperature_out, surface_flux_out):
+def cool(act, n, thickness, temperature, skin, dt, law, temperature_out, surface_flux_out):
     """Linearly implicit heat balance of the well-mixed column::
 
         T' = T - dt (q_s + q_g) / (rho c h + dt (dq_s/dTs + 1 / R)),
@@ -536,8 +536,10 @@ def cool(act, n, thickness, temperature, skin, dt, rho_c, emissivity, convection
     ``Ts`` (``skin``; the mean temperature without a crust), and the ground
     flux ``q_g = (T - Tg) / R`` through half the lava's thickness and as
     much ground, ``R = h / (2 k) + h / (2 k_g)`` (no ground flux if either
-    conductivity is zero). ``surface_flux_out`` is ``q_s`` (W/m2). Nodes
-    with no lava keep their temperature."""
+    conductivity is zero). ``law`` is a :data:`HeatLaw`. ``surface_flux_out``
+    is ``q_s`` (W/m2). Nodes with no lava keep their temperature."""
+    (rho_c, emissivity, convection, air, linear_coefficient, ground_temperature,
+     conductivity, ground_conductivity) = law
     for k in range(n):
         i = act[k]
         h = thickness[i]
@@ -551,7 +553,7 @@ def cool(act, n, thickness, temperature, skin, dt, rho_c, emissivity, convection
             qs = linear_coefficient * (ts - air)
             dq = linear_coefficient
         else:
-            qs = _skin_flux(ts, emissivity, convection, air)
+            qs = surface_flux(ts, emissivity, convection, air)
             tk = ts + KELVIN
             dq = 4.0 * emissivity * STEFAN_BOLTZMANN * tk * tk * tk + convection
         qg = 0.0

@@ -669,11 +669,11 @@ class SheetMethod(LavaMethod):
             if linear == 0.0 and th.surface_law == "stora1999":
                 linear = 1e-300
             cooled = self._cont  # reuse as the output of the cooling
-            K.cool(self._act, n, self._h_new, self._t_new, self._skin, dt,
-                   self.density * th.heat_capacity, th.emissivity,
-                   th.convection_coefficient, th.air_temperature, linear,
-                   th.ground_temperature, th.conductivity, th.ground_conductivity,
-                   cooled, self._qs)
+            law = K.HeatLaw(self.density * th.heat_capacity, th.emissivity,
+                            th.convection_coefficient, th.air_temperature, linear,
+                            th.ground_temperature, th.conductivity, th.ground_conductivity)
+            K.cool(self._act, n, self._h_new, self._t_new, self._skin, dt, law, cooled,
+                   self._qs)
             t_new = cooled[act].copy()
             if self.crust is not None:
                 e_new = e_new + dt * self._qs[act] * (h_new > 0.0)

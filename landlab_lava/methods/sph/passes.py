@@ -201,7 +201,7 @@ def interaction_rates(state, pressure, viscosity, constants, terms, columns, gro
                 if terms.artificial_viscosity:
                     qx, qy, qz = artificial_acceleration(
                         mass, alpha, h, sound_speed, rhoi, rhoj, f, r2, eta2,
-                        dvx, dvy, dvz, dx, dy, dz)
+                        (dvx, dvy, dvz), (dx, dy, dz))
                 ax += px + qx
                 ay += py + qy
                 az += pz + qz

@@ -24,10 +24,14 @@ def laminar_acceleration(mass, viscosity_i, viscosity_j, density_i, density_j, f
 
 @njit(cache=True, inline="always")
 def artificial_acceleration(mass, alpha, h, sound_speed, density_i, density_j, f, r2,
-                            eta2, dvx, dvy, dvz, dx, dy, dz):
+                            eta2, v_ij, x_ij):
     """Monaghan (1992), on approaching pairs: ``-m Pi_ij grad_i W_ij`` with
     ``Pi_ij = -alpha h c (v_ij . x_ij) / (rho_ij (r^2 + eta^2))``; zero for
-    receding pairs. Adds a kinematic viscosity of about ``alpha h c / 10``."""
+    receding pairs. Adds a kinematic viscosity of about ``alpha h c / 10``.
+    ``v_ij`` and ``x_ij`` are the pair's ``(x, y, z)`` velocity and position
+    differences."""
+    dvx, dvy, dvz = v_ij
+    dx, dy, dz = x_ij
     vdotx = dvx * dx + dvy * dy + dvz * dz
     if vdotx >= 0.0:
         return 0.0, 0.0, 0.0
