@@ -17,7 +17,7 @@ import numpy as np
 
 from landlab_lava import Vent
 from landlab_lava.methods.base import TerrainView
-from landlab_lava.methods.sheet import SheetMethod
+from landlab_lava.methods.sheet import SheetControls, SheetMethod
 from landlab_lava.rheology import Bingham, Newtonian
 
 RHO, G = 2500.0, 9.81
@@ -43,7 +43,7 @@ def huppert():
     st = np.zeros((n, n), dtype=np.uint8)
     st[0, :] = st[-1, :] = st[:, 0] = st[:, -1] = 1
     sheet = SheetMethod(TerrainView(np.zeros((n, n)), st, (dx, dx), (xs[0], xs[0])), [], RHO,
-                        Newtonian(1e4), None, G, max_step=1e9)
+                        Newtonian(1e4), None, G, controls=SheetControls(max_step=1e9))
     sheet.add_cylinder(0.0, 0.0, 100.0, 10.0, 1100.0)
     return record(sheet, 2e6)
 
@@ -54,7 +54,7 @@ def bingham():
     st = np.zeros((n, n), dtype=np.uint8)
     st[0, :] = st[-1, :] = st[:, 0] = st[:, -1] = 1
     sheet = SheetMethod(TerrainView(np.zeros((n, n)), st, (dx, dx), (xs[0], xs[0])), [], RHO,
-                        Bingham(Newtonian(1e4), 1e3), None, G, max_step=1e9)
+                        Bingham(Newtonian(1e4), 1e3), None, G, controls=SheetControls(max_step=1e9))
     sheet.add_cylinder(0.0, 0.0, 25.0, 5.0, 1100.0)
     return record(sheet, 1e4)
 

@@ -9,7 +9,7 @@ from scipy.sparse.linalg import spsolve
 
 from landlab_lava import LavaFlowInstabilityError, Thermal, Vent
 from landlab_lava.methods.base import NODE_FIELDS, STATS_KEYS, TerrainView
-from landlab_lava.methods.sheet import SheetMethod, sheet_validity
+from landlab_lava.methods.sheet import SheetControls, SheetMethod, sheet_validity
 from landlab_lava.methods.sheet import kernels as K
 from landlab_lava.rheology import Bingham, Newtonian
 
@@ -395,7 +395,7 @@ def huppert_axisymmetric(dx, mu=1e4, volume=1e5, radius=400.0):
     h *= volume / (h.sum() * dx * dx)
     sheet = SheetMethod(terrain(np.zeros((n, n)), perimeter((n, n), 1), (dx, dx),
                                 (xs[0], xs[0])), [], RHO, Newtonian(mu), None, G,
-                        wet_thickness=1e-4, max_step=1e9)
+                        controls=SheetControls(wet_thickness=1e-4, max_step=1e9))
     sheet.add_thickness(h, 1100.0)
     sheet.advance(t1 - t0)
     f = sheet.node_fields()["lava__thickness"]
@@ -428,7 +428,7 @@ def huppert_planar(dx, mu=1e4, area=2000.0, front=400.0):
     hh = np.zeros((3, n))
     hh[1] = h
     sheet = SheetMethod(terrain(np.zeros((3, n)), status, (dx, dx), (0.0, xs[0])), [], RHO,
-                        Newtonian(mu), None, G, wet_thickness=1e-4, max_step=1e9)
+                        Newtonian(mu), None, G, controls=SheetControls(wet_thickness=1e-4, max_step=1e9))
     sheet.add_thickness(hh, 1100.0)
     sheet.advance(t1 - t0)
     f = sheet.node_fields()["lava__thickness"].reshape(3, n)[1]
@@ -485,7 +485,7 @@ def lister_run(dx=10.0, times=(1e4, 2e4), mu=1e4, flux=10.0, slope=0.1):
     x, y = np.meshgrid(xs, ys)
     sheet = SheetMethod(terrain(-x * slope, perimeter((ny, nx), 1), (dx, dx), (ys[0], xs[0])),
                         [Vent(0.0, 0.0, flux, 1100.0)], RHO, Newtonian(mu), None, G,
-                        max_step=1e9)
+                        controls=SheetControls(max_step=1e9))
     out = []
     for t in times:
         sheet.advance(t - sheet.time)
@@ -531,7 +531,7 @@ def test_bingham_heap_stops_at_its_yield_radius():
     r = np.hypot(x, y).ravel()
     sheet = SheetMethod(terrain(np.zeros((n, n)), perimeter((n, n), 1), (dx, dx),
                                 (xs[0], xs[0])), [], RHO, Bingham(Newtonian(mu), tau), None,
-                        G, max_step=1e9)
+                        G, controls=SheetControls(max_step=1e9))
     sheet.add_cylinder(0.0, 0.0, radius / 2, volume / (math.pi * (radius / 2) ** 2), 1100.0)
     added = sheet.stats()["added_volume"]
     radius = (15 * added / (8 * math.pi * k)) ** 0.4  # of the volume on the nodes
@@ -687,12 +687,12 @@ def test_fast_hot_lava_is_flagged_invalid():
 def test_invalid_sheet_raises_when_asked():
     z = np.tile(-0.1 * np.arange(30) * 10.0, (12, 1))
     sheet = SheetMethod(terrain(z, perimeter((12, 30), 1), (10.0, 10.0)), [], RHO,
-                        Newtonian(1.0), None, G, on_invalid="raise")
+                        Newtonian(1.0), None, G, controls=SheetControls(on_invalid="raise"))
     sheet.add_box(0.0, 60.0, 0.0, 120.0, 2.0, 1150.0)
     with pytest.raises(LavaFlowInstabilityError, match="Reynolds"):
         sheet.advance(2.0)
     with pytest.raises(ValueError, match="on_invalid"):
-        SheetMethod(terrain(z), [], RHO, Newtonian(1.0), None, G, on_invalid="ignore")
+        SheetMethod(terrain(z), [], RHO, Newtonian(1.0), None, G, controls=SheetControls(on_invalid="ignore"))
 
 
 def test_sheet_validity():
@@ -712,9 +712,10 @@ def test_sheet_validity():
     ("growth", 1.0), ("yield_change", 2.0), ("tolerance", 0.5), ("max_iterations", 0),
     ("max_step", math.inf), ("initial_step", -1.0), ("arrival_thickness", 0.0)])
 def test_bad_options_raise_naming_the_parameter(option, value):
+    kwargs = ({"controls": SheetControls(**{option: value})}
+              if option in SheetControls._fields else {option: value})
     with pytest.raises(ValueError, match=option):
-        SheetMethod(terrain(np.zeros((4, 4))), [], RHO, Newtonian(), None, G,
-                    **{option: value})
+        SheetMethod(terrain(np.zeros((4, 4))), [], RHO, Newtonian(), None, G, **kwargs)
 
 
 def test_bad_arguments_raise():

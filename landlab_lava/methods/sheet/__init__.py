@@ -7,8 +7,8 @@ with the flux and lost through a skin to the air and by conduction to the
 ground. :func:`sheet_validity` says before a run whether the approximation
 holds for a scene.
 """
-from .method import SheetMethod
+from .method import SheetControls, SheetMethod
 from .validity import MAX_ASPECT, MAX_REDUCED_REYNOLDS, MAX_SLOPE, sheet_validity
 
-__all__ = ["SheetMethod", "sheet_validity", "MAX_ASPECT", "MAX_REDUCED_REYNOLDS",
+__all__ = ["SheetControls", "SheetMethod", "sheet_validity", "MAX_ASPECT", "MAX_REDUCED_REYNOLDS",
            "MAX_SLOPE"]

@@ -108,6 +108,7 @@ Lister, J. R. (1992). Viscous flows down an inclined plane from point and
 line sources. J. Fluid Mech. 242, 631-653.
 """
 import math
+from collections import namedtuple
 import numbers
 import time as _time
 
@@ -127,6 +128,14 @@ _CHECKPOINT_VERSION = 1
 YIELD_FLOOR = 0.02
 #: A step shorter than this fraction of the time (and of 1 s) raises.
 MIN_STEP = 1e-12
+
+
+#: The sheet's numerical controls (see :class:`SheetMethod`'s ``controls``),
+#: each checked when a method is built.
+SheetControls = namedtuple("SheetControls", [
+    "wet_thickness", "courant", "max_step", "initial_step", "growth", "yield_change",
+    "max_cooling", "tolerance", "max_iterations", "on_invalid"],
+    defaults=(1e-3, 0.5, 3600.0, 1.0, 1.5, 0.5, 20.0, 1e-10, 2000, "warn"))
 
 
 class SheetMethod(LavaMethod):
@@ -163,6 +172,10 @@ class SheetMethod(LavaMethod):
     arrival_thickness : float, optional
         Thickness (m, > 0) that marks arrival in ``lava__arrival_time``;
         default ``wet_thickness``.
+    controls : SheetControls, optional
+        The numerical controls below, as one named tuple
+        (``SheetControls(courant=0.3)``; default ``SheetControls()``):
+
     wet_thickness : float, optional
         Lava thinner than this (m, > 0; default 1e-3) does not flow and its
         node does not count as wet (a residual film).
@@ -235,10 +248,13 @@ class SheetMethod(LavaMethod):
     name = "sheet"
 
     def __init__(self, terrain, vents, density, rheology, thermal, gravity, *, grid=None,
-                 fixed_step=None, arrival_thickness=None, wet_thickness=1e-3, courant=0.5,
-                 max_step=3600.0, initial_step=1.0, growth=1.5,
-                 yield_change=0.5, max_cooling=20.0, tolerance=1e-10, max_iterations=2000,
-                 on_invalid="warn"):
+                 fixed_step=None, arrival_thickness=None, controls=None):
+        if controls is None:
+            controls = SheetControls()
+        if not isinstance(controls, SheetControls):
+            raise ValueError(f"controls must be a SheetControls, got {controls!r}")
+        (wet_thickness, courant, max_step, initial_step, growth, yield_change, max_cooling,
+         tolerance, max_iterations, on_invalid) = controls
         if not isinstance(terrain, TerrainView):
             raise ValueError(f"terrain must be a TerrainView, got {type(terrain).__name__}")
         self.density = check_number("density", density, "kg/m3", low=0.0, strict=True)
