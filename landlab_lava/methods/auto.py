@@ -23,7 +23,8 @@ The model follows what binds in each method's own step control:
   s) / s m`` (Papanastasiou), at most the law's cap;
 - ``implicit`` (:meth:`~.implicit.Implicit.step_size`): ``min(0.4 h / v,
   2 K / cooling rate, dt0 + 0.5 t)``: the Courant, heat and growth limits,
-  ``dt0 = 0.25 sqrt(h / g)``;
+  ``dt0 = 0.25 sqrt(h / g)``, and with a yield strength ``h / sqrt(tau_y /
+  rho)`` (its yield limit);
 - ``sheet`` (:meth:`~.sheet.SheetMethod._natural_step`): ``min(0.5 ds / (3
   U), 20 K / core cooling rate, 1 s + 0.5 t, 3600 s)``;
 
@@ -54,7 +55,8 @@ from collections import namedtuple
 
 import numpy as np
 
-from .implicit import IMPLICIT_COURANT, MAX_TEMPERATURE_STEP, STEP_GROWTH
+from .implicit import (IMPLICIT_COURANT, MAX_TEMPERATURE_STEP, STEP_GROWTH,
+                       YIELD_WAVE_NUMBER)
 from .sheet.method import SheetControls
 from .sph.terms.radiation import surface_flux as radiative_flux
 from .sph.emission import vent_area
@@ -387,6 +389,9 @@ def _limits(name, scene, t, width):
                       "growth": 0.25 * math.sqrt(h / g) + (STEP_GROWTH - 1.0) * t}
             if scene.thermal is not None:
                 limits["heat"] = MAX_TEMPERATURE_STEP / np.maximum(rate, 1e-30)
+            if scene.yield_strength > 0.0:
+                limits["yield"] = np.full_like(t, YIELD_WAVE_NUMBER * h / math.sqrt(
+                    scene.yield_strength / scene.density))
         if scene.thermal is not None and scene.thermal.conductivity > 0.0:
             kappa = scene.thermal.conductivity / (scene.density * scene.thermal.heat_capacity)
             limits["conduction"] = np.full_like(t, VISCOUS_NUMBER * h * h / kappa)
@@ -441,15 +446,6 @@ def excluded(scene):
       law (an SPH operator), and outside lubrication
       (:func:`~.sheet.sheet_validity` of :func:`sheet_scale`'s ``H``, ``L``
       and steepest slope);
-    - ``implicit`` for a yield strength (a Bingham law): its deposit
-      depends on the steps it takes (the yield lagged a step; the 500 Pa
-      heap of ``benchmarks/auto_table.py``, 10 cm: at 20 s the outermost
-      particle at -1.5, +0.4 and +4.3 % of the yield radius run in calls
-      of 1 s, of 2 s and in one call; at fixed steps of 0.1 s to 5 ms,
-      -4.2 to -9.1 % at 2 s, converging inside the radius, where no heap
-      at rest can lie: README, "The Bingham heap and the step"), where the
-      explicit method's stands at -3.1, -3.0 and -2.9 % at 1, 2 and 3 s
-      (creeping 1.5 mm/s);
     - ``wcsph`` where the lava would outrun its sound speed (the fastest
       speed the model expects, or the vent's exit speed above
       ``MAX_VENT_MACH`` of it: the method refuses such a vent).
@@ -465,11 +461,6 @@ def excluded(scene):
         ok, reason = sheet_check(scene)
         if not ok:
             why["sheet"] = reason
-    if scene.yield_strength > 0.0:
-        why["implicit"] = ("a yield strength: the implicit Bingham heap's deposit "
-                           "depends on its steps (-1.5 to +4.3 % of the yield radius at "
-                           "20 s in calls of 1 s to 20 s, -9.1 % at 2 s in steps of "
-                           "5 ms), the explicit one's stands (-3.0 %)")
     speed, _, _ = flow(scene, _times(scene.duration)[0])
     fastest = float(speed.max())
     exit_speed = scene.rate / scene.vent_area if scene.vent_area > 0.0 else 0.0
@@ -489,11 +480,9 @@ def decide(scene):
     and :func:`predict`'s figures."""
     table = predict(scene)
     out = excluded(scene)
+    # (the implicit method is never excluded: there is always a choice)
     allowed = [m for m in table if m not in out]
-    # (every method excluded, as for a yield strength at a vent too fast for
-    # the explicit method: the implicit method, which runs, rather than one
-    # that refuses the scene)
-    chosen = min(allowed, key=lambda m: table[m].wall) if allowed else "implicit"
+    chosen = min(allowed, key=lambda m: table[m].wall)
     parts = []
     for m in table:
         p = table[m]
@@ -504,9 +493,7 @@ def decide(scene):
         elif m == "sheet":
             figures += f" [{sheet_check(scene)[1]}]"
         parts.append(figures)
-    lead = ("the cheapest method valid for the scene" if allowed else
-            "every method is known to be wrong for the scene; the implicit one runs")
-    reason = f"{chosen}: {lead} over {scene.duration:.3g} s; " + "; ".join(parts)
+    reason = f"{chosen}: the cheapest method valid for the scene over {scene.duration:.3g} s; " + "; ".join(parts)
     return chosen, reason, table
 
 

@@ -6,7 +6,12 @@ emission, column grid, viscosity and heat of
 
 1. one interaction pass (:func:`~.sph.passes.interaction_rates`) with only
    conduction and (for a yield strength or a crust) the strain rate as pair
-   terms: gravity and the wall's hydrostatic terms come with it;
+   terms: gravity and the wall's hydrostatic terms come with it. For a law
+   with a yield strength the strain rate is corrected for the kernel's
+   missing share (``strain_correction``: exact for a linear velocity field
+   at the free surface and by the ground, where the plain sum reads low and
+   the plug's viscosity ``tau_y / |D|`` high) and the step's viscosity is
+   taken from it (one step behind the flow);
 2. the viscous velocity ``v*`` from ``(I + dt (L + D)) v* = v + dt (a +
    a^p(p_old))`` by conjugate gradients (:func:`~.sph.operators.viscous_solve`),
    with the previous step's pressure in the right-hand side, and the
@@ -27,8 +32,9 @@ emission, column grid, viscosity and heat of
 4. positions, collisions, exits and temperatures by the shared integrator,
    the step ending at the density the pressure solve predicted.
 
-The step is ``IMPLICIT_COURANT h / |v|max`` (and the conduction limit, and
-no particle's temperature changing by more than ``MAX_TEMPERATURE_STEP``),
+The step is ``IMPLICIT_COURANT h / |v|max`` (and the conduction limit, no
+particle's temperature changing by more than ``MAX_TEMPERATURE_STEP``, and
+with a yield strength ``YIELD_WAVE_NUMBER h / sqrt(tau_y / rho0)``),
 growing at most ``STEP_GROWTH`` times per step from ``0.25 sqrt(h / g)``;
 after the solve the Courant number is checked on the new velocities and a
 step above ``MAX_COURANT`` is cut and solved again. Iterations and
@@ -54,7 +60,8 @@ import numpy as np
 from ..errors import LavaFlowInstabilityError
 from .sph.bundles import PairTerms
 from .sph.integrate import step_limits
-from .sph.operators import (Pairs, density_error, divergence, lattice_kernel_sum,
+from .sph.operators import (Pairs, density_error, divergence, fixed_order_dot,
+                            lattice_kernel_sum,
                             lattice_wall_ratio,
                             pair_factors, pressure_accelerations, pressure_diagonal,
                             summation_density, viscous_solve, viscous_weights, wall_terms)
@@ -76,6 +83,11 @@ PRESSURE_MAX_ERROR = 5e-2
 #: Largest temperature change of any particle in one implicit step (K): heat
 #: is integrated explicitly, and the implicit step can be long.
 MAX_TEMPERATURE_STEP = 2.0
+#: With a yield strength the step is at most ``YIELD_WAVE_NUMBER h /
+#: sqrt(tau_y / rho0)``: the viscosity, lagged one step, meets a plug that
+#: yields or sets over one particle per step at most (without the limit a
+#: Bingham heap's long early steps carried it past its yield radius).
+YIELD_WAVE_NUMBER = 1.0
 #: Largest growth of the implicit step from one step to the next.
 STEP_GROWTH = 1.5
 #: Mean compression the pressure solve stops at (Ihmsen et al. 2014: 0.1 %).
@@ -106,7 +118,7 @@ class Implicit(SPHMethod):
         # the viscosity is solved, not a pair term; no sound speed, no noise to damp
         self.pair_terms = PairTerms(
             conduction=self.thermal is not None and self.thermal.conductivity > 0.0,
-            strain=self.strain)
+            strain=self.strain, strain_correction=self.material.yield_strength)
         self.solver_stats = {"pressure_iterations": 0, "pressure_residual": 0.0,
                              "viscosity_iterations": 0, "viscosity_residual": 0.0,
                              "total_pressure_iterations": 0,
@@ -124,7 +136,8 @@ class Implicit(SPHMethod):
         return min(1.0, dt / math.sqrt(self.h / self.gravity))
 
     def step_size(self, v_max, kappa, cooling_rate=0.0):
-        """``(dt, limit)``: the Courant, heat, growth and conduction limits."""
+        """``(dt, limit)``: the Courant, heat, growth, conduction and yield
+        limits."""
         limits = {"courant": IMPLICIT_COURANT * self.h / v_max if v_max > 0 else math.inf}
         if cooling_rate > 0.0:
             limits["heat"] = MAX_TEMPERATURE_STEP / cooling_rate
@@ -133,8 +146,21 @@ class Implicit(SPHMethod):
         limits["growth"] = STEP_GROWTH * previous
         if kappa > 0.0:
             limits["conduction"] = 0.125 * self.h * self.h / kappa
+        wave = self.yield_wave_speed()
+        if wave > 0.0:
+            limits["yield"] = YIELD_WAVE_NUMBER * self.h / wave
         name = min(limits, key=limits.get)
         return limits[name], name
+
+    def yield_wave_speed(self):
+        """``sqrt(tau_y / rho0)`` (m/s) of the strongest particle of a law with
+        a yield strength, else 0: the speed at which a plug's yield front
+        crosses the lava, which the lagged viscosity cannot outrun."""
+        p = self.particles
+        if not self.material.yield_strength or p.n == 0:
+            return 0.0
+        tau = float(np.max(self.material.rheology.yield_strength(p.temperature)))
+        return math.sqrt(tau / self.rest_density)
 
     def step(self, dt_max):
         self.prepare()
@@ -143,12 +169,24 @@ class Implicit(SPHMethod):
         rates = self.rates(n)
         zeros = self.scratch(n)[8]
         zeros[:] = 0.0
-        viscosity = np.ascontiguousarray(self.viscosity())
+        # a yield strength takes its viscosity from the strain rate of the
+        # velocities the step starts with, written by the pass below (one
+        # step behind: from the step before's, two steps, the heap's plug
+        # viscosity answered a motion already gone, and with the corrected
+        # strain rate the heap ran 18 % past its yield radius by 20 s). The
+        # crust alone keeps the step before's: read fresh, its plain
+        # surface strain rate set the demo's crater pool swinging at 0.4 to
+        # 0.8 m/s (README, "The Bingham heap and the step")
+        fresh_yield = self.material.yield_strength
+        if not fresh_yield:
+            viscosity = np.ascontiguousarray(self.viscosity())
         state = self.state()
         if n:
             interaction_rates(state, zeros, zeros, self.constants(), self.pair_terms,
                               self.column_grid.bundle(), self.ground(), rates)
             self.exchange_heat(rates.temperature_rate)
+        if fresh_yield:
+            viscosity = np.ascontiguousarray(self.viscosity())
         v_max, _, _, compression, finite = step_limits(state, rates, viscosity,
                                                        self.rest_density)
         cooling_rate = (float(np.abs(rates.temperature_rate).max())
@@ -433,11 +471,11 @@ def pressure_solve(operator, base, start, rest_density, pressure, hint=None):
         residual = np.where(active, excess - operator(q), 0.0)
         z_vec = residual / diagonal
         direction = z_vec.copy()
-        rz = float(residual @ z_vec)
+        rz = fixed_order_dot(residual, z_vec)
         while (np.abs(residual).max(initial=0.0) > target
                and iterations < MAX_PRESSURE_ITERATIONS):
             product = np.where(active, operator(direction), 0.0)
-            curvature = float(direction @ product)
+            curvature = fixed_order_dot(direction, product)
             if not curvature > 0.0 or not math.isfinite(curvature):
                 # a direction the pressure cannot act in (an excess in the
                 # null space of D M^-1 D^T, e.g. lava that the ground's
@@ -449,7 +487,7 @@ def pressure_solve(operator, base, start, rest_density, pressure, hint=None):
             q += alpha * direction
             residual -= alpha * product
             z_vec = residual / diagonal
-            rz_new = float(residual @ z_vec)
+            rz_new = fixed_order_dot(residual, z_vec)
             direction = z_vec + (rz_new / rz) * direction
             rz = rz_new
             iterations += 1

@@ -118,17 +118,20 @@ def test_auto_takes_the_explicit_method_for_a_dam_break():
     assert "not sheet: a particle size was asked" in st["method_reason"]
 
 
-def test_auto_never_takes_the_implicit_method_for_a_bingham_heap():
-    """The implicit Bingham heap creeps where the explicit one stops: the
-    explicit method is chosen though the model prices it higher."""
+def test_auto_takes_the_implicit_method_for_a_bingham_heap():
+    """A Bingham heap: both particle methods stop it within 5 % of its yield
+    radius (the implicit one since its strain rate is corrected for the
+    kernel's missing share), so the cheaper, implicit, is taken, its
+    predicted step within 3 times of the one taken; the explicit one's
+    viscous limit on the plug viscosity prices it far higher."""
     from landlab_lava.rheology import Bingham
 
     lava = LavaFlow(_flat((20, 20), 0.1), particle_spacing=0.1,
                     rheology=Bingham(Newtonian(100.0), 500.0), thermal=False, method="auto")
     lava.add_lava(x=1.0, y=1.0, radius=0.4, height=0.3)
-    table, st = _run_and_compare(lava, 0.2, "wcsph")
+    table, st = _run_and_compare(lava, 0.2, "implicit")
     assert table["implicit"].wall < table["wcsph"].wall
-    assert "not implicit: a yield strength" in st["method_reason"]
+    assert "not implicit" not in st["method_reason"]
 
 
 def test_auto_takes_the_sheet_down_a_plane_without_a_particle_size():

@@ -221,9 +221,10 @@ def test_implicit_fronts_scale_with_viscosity_without_inertia():
     assert abs(fronts[1] / fronts[0] - 1.0) < 0.01, fronts
 
 
-def _bingham_heap(fixed_step=None, tau=500.0, rho=2500.0, spacing=0.1):
+def _bingham_heap(fixed_step=None, tau=500.0, rho=2500.0, spacing=0.1, regularisation=100.0):
     """``(lava, outer_over_radius)``: a cylinder of Bingham lava (100 Pa s,
-    ``tau`` Pa, 0.8 m by 0.6 m) on a flat bed, implicit, not yet run, and a
+    ``tau`` Pa, Papanastasiou ``regularisation`` in s, 0.8 m by 0.6 m) on a
+    flat bed, implicit, not yet run, and a
     function giving its outermost particle (+ s/2) over the yield radius
     R = (15 V / (8 pi sqrt(2 tau / (rho g))))^(2/5)."""
     from landlab_lava.rheology import Bingham
@@ -231,8 +232,8 @@ def _bingham_heap(fixed_step=None, tau=500.0, rho=2500.0, spacing=0.1):
     grid = RasterModelGrid((49, 49), xy_spacing=0.1)
     grid.add_zeros("topographic__elevation", at="node")
     lava = LavaFlow(grid, particle_spacing=spacing, density=rho,
-                    rheology=Bingham(Newtonian(100.0), tau), thermal=False,
-                    method="implicit", numerics={"fixed_step": fixed_step})
+                    rheology=Bingham(Newtonian(100.0), tau, regularisation),
+                    thermal=False, method="implicit", numerics={"fixed_step": fixed_step})
     lava.add_lava(x=2.4, y=2.4, radius=0.8, height=0.6)
     volume = lava.stats["added_volume"]
     radius = (15 * volume / (8 * math.pi * math.sqrt(2 * tau / (rho * GRAVITY)))) ** 0.4
@@ -248,29 +249,30 @@ def test_implicit_bingham_heap_stops_at_the_yield_radius():
     """A Bingham heap (500 Pa, 10 cm particles) with the implicit method: the
     outermost particle within 5 % of the yield radius R = (15 V / (8 pi
     sqrt(2 tau / (rho g))))^(2/5) at 2 s and 20 s (+11 % and +14 % when
-    the pressure held the continuity density by the ground).
+    the pressure held the continuity density by the ground; +1.7 / +1.8 %
+    now), and at rest by 20 s: no particle faster than 1e-4 m/s (5.6e-5 m/s).
 
-    At the automatic step only: at fixed steps down to 0.005 s the heap
-    stops 4 to 9 % inside the radius (README, "The Bingham heap and the
-    step"); this test fails with a Courant number of 0.2."""
-    lava, outer_over_radius = _bingham_heap()
+    The regularisation is m = 1e4 s: a plug of the regularised law held
+    near its yield stress strains at about ``1 / m``, so a heap of height
+    ``H`` creeps at about ``H / m`` (1.1e-2 m/s at 20 s with the default m =
+    100 s), a property of the law, not of the method."""
+    lava, outer_over_radius = _bingham_heap(regularisation=1e4)
     for t in (2.0, 20.0):
         lava.run_one_step(t - lava.time)
         assert abs(outer_over_radius() - 1.0) < 0.05, (t, outer_over_radius())
+    p = lava.particles
+    speed = np.sqrt(p.vx.values**2 + p.vy.values**2 + p.vz.values**2)
+    assert speed.max() < 1e-4, speed.max()
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12, open: at steps small enough to "
-                   "have no time error the implicit heap stops 8 % inside the yield "
-                   "radius (README, 'The Bingham heap and the step')")
 def test_implicit_bingham_heap_at_a_small_fixed_step_reaches_the_yield_radius():
     """The heap of the test above at a fixed 0.02 s step: its outermost
-    particle within 5 % of the yield radius at 2 s. It stands at -7.9 %
-    (-9.1 % at 5 ms), inside the radius, where no heap at rest can lie: at
-    this size mostly because the free surface's kernel deficit leaves the
-    thin edge unpushed, and because the strain rate, uncorrected for the
-    kernel's missing share, reads low wherever the kernel is cut (README;
-    on branch corrected-strain this passes at -2.8 %). Strict: the day it
-    passes, this mark goes."""
+    particle within 5 % of the yield radius at 2 s (-3.4 %). With the strain
+    rate uncorrected for the kernel's missing share it stood at -7.9 %
+    (-9.1 % at 5 ms), inside the radius, where no heap at rest can lie: a
+    particle alone on the ground read 0.45 of its shear, a surface
+    particle half, so the plug viscosity was too high wherever the kernel
+    was cut (README, "The Bingham heap and the step")."""
     lava, outer_over_radius = _bingham_heap(fixed_step=0.02)
     lava.run_one_step(2.0)
     assert abs(outer_over_radius() - 1.0) < 0.05, outer_over_radius()

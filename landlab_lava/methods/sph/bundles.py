@@ -10,7 +10,7 @@ Examples
 --------
 >>> from landlab_lava.methods.sph.bundles import PairTerms
 >>> PairTerms(conduction=True)
-PairTerms(pressure=False, artificial_viscosity=False, density_diffusion=False, laminar_viscosity=False, relaxation=False, conduction=True, strain=False)
+PairTerms(pressure=False, artificial_viscosity=False, density_diffusion=False, laminar_viscosity=False, relaxation=False, conduction=True, strain=False, strain_correction=False)
 """
 from collections import namedtuple
 
@@ -30,10 +30,12 @@ Constants = namedtuple("Constants", [
 #: Which terms of :mod:`.terms` the interaction pass composes (see
 #: :func:`~landlab_lava.methods.sph.passes.interaction_rates`): each method
 #: names its own. Continuity, the ground's and walls' pressure share and
-#: gravity are always in.
+#: gravity are always in. ``strain_correction`` computes the strain rate's
+#: velocity gradient corrected for the kernel's missing share (Bonet & Lok
+#: 1999; :func:`~landlab_lava.methods.sph.passes.corrected_gradient`).
 PairTerms = namedtuple("PairTerms", [
     "pressure", "artificial_viscosity", "density_diffusion", "laminar_viscosity",
-    "relaxation", "conduction", "strain"], defaults=(False,) * 7)
+    "relaxation", "conduction", "strain", "strain_correction"], defaults=(False,) * 8)
 
 
 #: The rates a pass writes (overwritten), one array each: accelerations

@@ -327,6 +327,32 @@ def _dot(a, b):
 
 
 @njit(cache=True)
+def fixed_order_dot(a, b):
+    """``sum_i a_i b_i`` over 1-D arrays, in a fixed order (blocks of
+    ``REDUCTION_BLOCK``, then the blocks' sums): the same bits on every
+    machine, where ``a @ b`` takes the summation order of the BLAS build
+    (numpy's wheels change it; through the pressure solve's stopping test
+    that moved the implicit Huppert fixture by 2e-5 relative in 50 steps).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab_lava.methods.sph.operators import fixed_order_dot
+    >>> fixed_order_dot(np.arange(3.0), np.ones(3))
+    3.0
+    """
+    n = a.shape[0]
+    blocks = (n + REDUCTION_BLOCK - 1) // REDUCTION_BLOCK
+    total = 0.0
+    for k in range(blocks):
+        s = 0.0
+        for i in range(k * REDUCTION_BLOCK, min(n, (k + 1) * REDUCTION_BLOCK)):
+            s += a[i] * b[i]
+        total += s
+    return total
+
+
+@njit(cache=True)
 def viscous_solve(rhs, dt, offsets, neighbours, weights, drag, tolerance, max_iterations,
                   v):
     """Solve ``(I + dt (L + D)) v = rhs`` by Jacobi-preconditioned CG.

@@ -42,7 +42,13 @@ grid and accumulates, with ``F = (dW/dr)/r`` (:mod:`.kernels`),
 
 - **strain rate** ``|D| = sqrt(2 D:D)`` from the SPH velocity gradient
   ``grad v_i = sum_j V_j (v_j - v_i) (x) grad W_ij`` plus the ground's
-  share, for yield-strength rheologies;
+  share, for yield-strength rheologies; with ``terms.strain_correction``
+  the gradient is corrected for the kernel's missing share,
+  ``grad v_i M_i^-1`` with ``M_i = sum_j V_j x_ij (x) (-F x_ij)`` plus the
+  ground's ``-B n n - T (I - n n)`` (Bonet & Lok 1999, :func:`corrected_gradient`),
+  which is exact for a linear velocity field at a free surface and by the
+  ground, where the plain sum reads a surface particle's shear at half and
+  a particle alone on the ground at 0.45 of its linear shear;
 
 then the ground and wall pressure terms of :mod:`.ground` (over the planes of
 :func:`~.ground.boundary_planes`) and gravity.
@@ -55,6 +61,10 @@ References
 ----------
 Brookshaw, L. (1985). A method of calculating radiative heat diffusion in
 particle simulations. Proc. Astron. Soc. Aust. 6, 207-210.
+
+Bonet, J., & Lok, T.-S. L. (1999). Variational and momentum preservation
+aspects of smooth particle hydrodynamic formulations. Comput. Methods Appl.
+Mech. Engrg. 180, 97-115.
 
 Cleary, P. W., & Monaghan, J. J. (1999). Conduction modelling using
 smoothed particle hydrodynamics. J. Comput. Phys. 148, 227-264.
@@ -94,6 +104,55 @@ def _add_outer(g, a, b):
     return (gxx + ax * bx, gxy + ax * by, gxz + ax * bz,
             gyx + ay * bx, gyy + ay * by, gyz + ay * bz,
             gzx + az * bx, gzy + az * by, gzz + az * bz)
+
+
+#: Smallest determinant of the correction matrix ``M`` (1 for a full
+#: neighbourhood) at which :func:`corrected_gradient` inverts it: below,
+#: a particle has too few neighbours in too few directions to correct.
+MIN_CORRECTION_DETERMINANT = 1e-2
+
+
+@njit(cache=True, inline="always")
+def _add_symmetric_outer(m, a, w):
+    """The symmetric 3 x 3 matrix ``m`` (a 6-tuple ``xx, yy, zz, xy, xz,
+    yz``) plus ``w a a^T`` (``a`` a 3-tuple)."""
+    mxx, myy, mzz, mxy, mxz, myz = m
+    ax, ay, az = a
+    return (mxx + w * ax * ax, myy + w * ay * ay, mzz + w * az * az,
+            mxy + w * ax * ay, mxz + w * ax * az, myz + w * ay * az)
+
+
+@njit(cache=True, inline="always")
+def corrected_gradient(g, m):
+    """``G M^-1``: the velocity gradient ``g`` (a 9-tuple, row by row)
+    corrected by the symmetric matrix ``m`` (a 6-tuple ``xx, yy, zz, xy,
+    xz, yz``; Bonet & Lok 1999), or ``g`` itself where ``det M`` is below
+    :data:`MIN_CORRECTION_DETERMINANT`.
+
+    ``G = sum_j V_j (v_j - v_i) (x) F x_ij`` reads ``L M`` for a linear
+    field ``v = L x``, ``M = sum_j V_j x_ij (x) (-F x_ij)`` (the identity for
+    a full neighbourhood), so ``G M^-1 = L`` wherever ``M`` is invertible.
+    """
+    gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz = g
+    mxx, myy, mzz, mxy, mxz, myz = m
+    # the adjugate of the symmetric M, then its determinant
+    cxx = myy * mzz - myz * myz
+    cyy = mxx * mzz - mxz * mxz
+    czz = mxx * myy - mxy * mxy
+    cxy = mxz * myz - mxy * mzz
+    cxz = mxy * myz - mxz * myy
+    cyz = mxy * mxz - mxx * myz
+    det = mxx * cxx + mxy * cxy + mxz * cxz
+    if not det >= MIN_CORRECTION_DETERMINANT:
+        return g
+    u = 1.0 / det
+    ixx, iyy, izz, ixy, ixz, iyz = cxx * u, cyy * u, czz * u, cxy * u, cxz * u, cyz * u
+    return (gxx * ixx + gxy * ixy + gxz * ixz, gxx * ixy + gxy * iyy + gxz * iyz,
+            gxx * ixz + gxy * iyz + gxz * izz,
+            gyx * ixx + gyy * ixy + gyz * ixz, gyx * ixy + gyy * iyy + gyz * iyz,
+            gyx * ixz + gyy * iyz + gyz * izz,
+            gzx * ixx + gzy * ixy + gzz * ixz, gzx * ixy + gzy * iyy + gzz * iyz,
+            gzx * ixz + gzy * iyz + gzz * izz)
 
 
 @njit(cache=True, inline="always")
@@ -173,6 +232,8 @@ def interaction_rates(state, pressure, viscosity, constants, terms, columns, gro
         gzx = 0.0
         gzy = 0.0
         gzz = 0.0
+        # the correction matrix M (symmetric: xx, yy, zz, xy, xz, yz)
+        mxx = myy = mzz = mxy = mxz = myz = 0.0
         vol_i = mass / rhoi
         sw = vol_i * w_self
         swx = sw * vxi
@@ -227,6 +288,9 @@ def interaction_rates(state, pressure, viscosity, constants, terms, columns, gro
                         (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = _add_outer(
                             (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz),
                             (vf * dvx, vf * dvy, vf * dvz), (dx, dy, dz))
+                        if terms.strain_correction:
+                            (mxx, myy, mzz, mxy, mxz, myz) = _add_symmetric_outer(
+                                (mxx, myy, mzz, mxy, mxz, myz), (dx, dy, dz), vf)
                     if terms.relaxation:
                         w = vol_j * wendland_w(r, h)
                         sw += w
@@ -264,6 +328,11 @@ def interaction_rates(state, pressure, viscosity, constants, terms, columns, gro
                     (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz),
                     (c * (vxi - vn * gnx), c * (vyi - vn * gny), c * (vzi - vn * gnz)),
                     (gnx, gny, gnz))
+                if terms.strain_correction:
+                    # the hidden half-space's share of M: -B n n - T (I - n n)
+                    (mxx, myy, mzz, mxy, mxz, myz) = _add_symmetric_outer(
+                        (mxx - ft, myy - ft, mzz - ft, mxy, mxz, myz),
+                        (gnx, gny, gnz), ft - fb)
 
         accel_x[i] = ax
         accel_y[i] = ay
@@ -272,6 +341,10 @@ def interaction_rates(state, pressure, viscosity, constants, terms, columns, gro
         temperature_rate[i] = (2.0 * constants.conductivity * dtemp
                                      / (rhoi * constants.heat_capacity))
         if terms.strain:
+            if terms.strain_correction:
+                (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz) = corrected_gradient(
+                    (gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz),
+                    (mxx, myy, mzz, mxy, mxz, myz))
             # |D| = sqrt(2 D:D), D the symmetric part of G
             dxy = 0.5 * (gxy + gyx)
             dxz = 0.5 * (gxz + gzx)
