@@ -257,12 +257,19 @@ def test_implicit_bingham_heap_stops_at_the_yield_radius():
     ``H`` creeps at about ``H / m`` (1.1e-2 m/s at 20 s with the default m =
     100 s), a property of the law, not of the method."""
     lava, outer_over_radius = _bingham_heap(regularisation=1e4)
+    steps = []
     for t in (2.0, 20.0):
-        lava.run_one_step(t - lava.time)
+        lava.run_one_step(t - lava.time,
+                          progress=lambda m: steps.append((m.last_dt, m.last_limit)))
         assert abs(outer_over_radius() - 1.0) < 0.05, (t, outer_over_radius())
     p = lava.particles
     speed = np.sqrt(p.vx.values**2 + p.vy.values**2 + p.vz.values**2)
     assert speed.max() < 1e-4, speed.max()
+    # no step beyond the yield limit h / sqrt(tau_y / rho), which sets most
+    # of them once the heap has slowed
+    limit = 1.2 * 0.1 / math.sqrt(500.0 / 2500.0)
+    assert max(dt for dt, _ in steps) <= limit * (1.0 + 1e-12)
+    assert sum(name == "yield" for _, name in steps) > 0.5 * len(steps), steps
 
 
 def test_implicit_bingham_heap_at_a_small_fixed_step_reaches_the_yield_radius():
