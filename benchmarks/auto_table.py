@@ -256,7 +256,6 @@ def predicted(name, duration):
 
 
 SHORT = {"a particle size was asked": "particle size asked",
-         "a yield strength": "yield strength (the implicit heap depends on its steps)",
          "sheet not valid": "lubrication invalid"}
 
 
