@@ -493,7 +493,8 @@ def decide(scene):
         elif m == "sheet":
             figures += f" [{sheet_check(scene)[1]}]"
         parts.append(figures)
-    reason = f"{chosen}: the cheapest method valid for the scene over {scene.duration:.3g} s; " + "; ".join(parts)
+    reason = (f"{chosen}: the cheapest method valid for the scene over "
+              f"{scene.duration:.3g} s; " + "; ".join(parts))
     return chosen, reason, table
 
 

@@ -254,7 +254,7 @@ def test_implicit_bingham_heap_stops_at_the_yield_radius():
 
     The regularisation is m = 1e4 s: a plug of the regularised law held
     near its yield stress strains at about ``1 / m``, so a heap of height
-    ``H`` creeps at about ``H / m`` (1.1e-2 m/s at 20 s with the default m =
+    ``H`` creeps at about ``H / m`` (8.2e-3 m/s at 20 s with the default m =
     100 s), a property of the law, not of the method."""
     lava, outer_over_radius = _bingham_heap(regularisation=1e4)
     steps = []
