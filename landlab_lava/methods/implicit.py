@@ -141,9 +141,7 @@ class Implicit(SPHMethod):
         limits = {"courant": IMPLICIT_COURANT * self.h / v_max if v_max > 0 else math.inf}
         if cooling_rate > 0.0:
             limits["heat"] = MAX_TEMPERATURE_STEP / cooling_rate
-        previous = self.last_dt if math.isfinite(self.last_dt) else \
-            0.25 * math.sqrt(self.h / self.gravity) / STEP_GROWTH
-        limits["growth"] = STEP_GROWTH * previous
+        limits["growth"] = self.longest_adaptive_step()
         if kappa > 0.0:
             limits["conduction"] = 0.125 * self.h * self.h / kappa
         wave = self.yield_wave_speed()
@@ -151,6 +149,13 @@ class Implicit(SPHMethod):
             limits["yield"] = YIELD_WAVE_NUMBER * self.h / wave
         name = min(limits, key=limits.get)
         return limits[name], name
+
+    def longest_adaptive_step(self):
+        """The growth limit: ``STEP_GROWTH`` times the last step (the first
+        step: ``0.25 sqrt(h / g)``), which no other limit exceeds."""
+        previous = self.last_dt if math.isfinite(self.last_dt) else \
+            0.25 * math.sqrt(self.h / self.gravity) / STEP_GROWTH
+        return STEP_GROWTH * previous
 
     def yield_wave_speed(self):
         """``sqrt(tau_y / rho0)`` (m/s) of the strongest particle of a law with
@@ -208,6 +213,17 @@ class Implicit(SPHMethod):
                         or speed * dt <= MAX_COURANT * self.h):
                     break
                 p.pressure[:] = pressure
+                if cuts == 0 and self.cut_step:
+                    # cut to the call's end, and still too long: a run not
+                    # cut there would have tried the whole step and cut from
+                    # its speeds; so does this one, to take the same steps
+                    # (SPHMethod.advance), when that cut ends before the call
+                    whole, _, _ = self.solve(safe_step, viscosity, accelerations,
+                                             rates.density_rate)
+                    p.pressure[:] = pressure
+                    whole_speed = float(np.sqrt((whole**2).sum(axis=0)).max())
+                    if IMPLICIT_COURANT * self.h / whole_speed < dt_max:
+                        speed = whole_speed
                 dt = IMPLICIT_COURANT * self.h / speed
                 limit = "courant (cut)"
             rates.ax[:] = (velocity[0] - p.vx) / dt

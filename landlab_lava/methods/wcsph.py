@@ -85,6 +85,10 @@ class WCSPH(SPHMethod):
                 f"speed {self.sound_speed:.3g} m/s, where weakly compressible SPH no "
                 f"longer holds: give sound_speed >= {10.0 * v_max:.3g} m/s", safe_step)
 
+    def longest_adaptive_step(self):
+        """The sound limit at rest (with conduction's): no lava speeds it up."""
+        return stable_step(self.h, self.sound_speed, 0.0, 0.0, 0.0, self.diffusivity())[0]
+
     def step(self, dt_max):
         self.prepare()
         p = self.particles

@@ -114,6 +114,55 @@ def test_run_one_step_lands_exactly_on_time():
     assert lava.time == pytest.approx(3 * 0.0137, rel=1e-14)
 
 
+@pytest.mark.parametrize("method, total", [("wcsph", 5.0), ("implicit", 30.0)])
+def test_a_run_takes_the_same_steps_whatever_its_calls(method, total, tmp_path):
+    """Lava erupting down a slope with heat and a crust, at the automatic
+    step, in one call, in calls of 1 s and in calls of 2.5 s (saved to a
+    checkpoint file and continued from it after the second): the same own
+    steps and the same particles, bit for bit. A step that would reach past
+    a call's end is taken short as a provisional step, shown and then taken
+    back by the next call; before, the cut steps were the run's own (wcsph
+    to 5 s: 2,347 steps in one call, 2,352 in calls of 1 s)."""
+    from landlab_lava import Thermal
+    from landlab_lava.params.thermal import Crust
+
+    def scene():
+        grid = RasterModelGrid((10, 10), xy_spacing=0.5)
+        grid.add_field("topographic__elevation", 0.05 * grid.x_of_node, at="node")
+        grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        vent = Vent(x=2.0, y=2.5, effusion_rate=0.4, temperature=1150.0, stop=0.6 * total)
+        lava = LavaFlow(grid, vents=[vent], particle_spacing=0.5, rheology=Newtonian(1e3),
+                        thermal=Thermal(crust=Crust()), method=method)
+        return grid, lava
+
+    runs = []
+    for call in (total, 1.0, 2.5):
+        grid, lava = scene()
+        taken = []
+        for k in range(round(total / call)):
+            lava.run_one_step(call, progress=lambda m: taken.append(m.last_dt))
+            assert lava.time == (k + 1) * call
+            if call == 2.5 and k == 1:
+                path = tmp_path / f"{method}.ckpt"
+                lava.save_checkpoint(path)
+                grid = RasterModelGrid((10, 10), xy_spacing=0.5)
+                grid.add_field("topographic__elevation", 0.05 * grid.x_of_node, at="node")
+                grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+                lava = LavaFlow.from_checkpoint(grid, path)
+        runs.append((lava.stats["steps"], len(taken), lava.particles,
+                     grid.at_node["lava__thickness"].copy()))
+    steps, _, particles, thickness = runs[0]
+    assert particles.sizes["particle"] > 8
+    for call, (other_steps, calls_taken, other, other_thickness) in zip((1.0, 2.5), runs[1:]):
+        # the steps shown as taken leave out each call's provisional step
+        assert other_steps == steps, call
+        assert calls_taken > other_steps, call
+        for name in ("x", "y", "z", "vx", "vy", "vz", "density", "temperature"):
+            np.testing.assert_array_equal(other[name].values, particles[name].values,
+                                          f"{name}, calls of {call} s")
+        np.testing.assert_array_equal(other_thickness, thickness)
+
+
 def test_stora1999_relaxation_spreads_and_stays_bounded():
     grid = RasterModelGrid((20, 20), xy_spacing=0.1)
     grid.add_zeros("topographic__elevation", at="node")

@@ -3,7 +3,8 @@ about 50 steps of each case in :mod:`fixtures.release_cases` (the demo
 volcano, a Huppert current with each SPH method, a crusted explicit flow,
 a Bingham heap and the seed's relaxation viscosity) against the fixtures the
 release's own code wrote, within 1e-9 relative (bitwise where the arithmetic
-is unchanged: the test prints which)."""
+is unchanged: the test prints which), regenerated only where a change
+altered the answers on purpose (the list is in :mod:`fixtures.release_cases`)."""
 import sys
 from pathlib import Path
 

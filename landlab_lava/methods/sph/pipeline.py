@@ -15,11 +15,16 @@ A step of either method (seed section 3.3):
    :mod:`landlab_lava.methods.implicit`: viscosity and pressure solves);
 6. integration, collisions, exits (:mod:`.integrate`), heat, solidification.
 
-:meth:`SPHMethod.advance` lands exactly on the requested time. Every
-stability condition is checked before the step that would break it is
-integrated, and raises :class:`~landlab_lava.errors.LavaFlowInstabilityError`.
+:meth:`SPHMethod.advance` lands exactly on the requested time, and a run's
+own steps do not depend on how it is cut into calls: a step that would
+reach past the target is taken short, from a copy of the state, as a
+provisional step whose result the fields and stats show; the next call
+starts again from the copy (the last own step), as the sheet method does.
+Every stability condition is checked before the step that would break it
+is integrated, and raises :class:`~landlab_lava.errors.LavaFlowInstabilityError`.
 """
 import copy
+import hashlib
 import math
 import time as _time
 
@@ -160,6 +165,11 @@ class SPHMethod(LavaMethod):
         self.wall_time = 0.0
         self.n_capped = 0
         self.highest_lava = -math.inf  # (see energy_speed_bound)
+        # while the shown state ends a call with a provisional step: the state
+        # of the last own step, and the shown state's fingerprint
+        self._own = None
+        self._shown_print = None
+        self.cut_step = False
         self._set_lowest_ground()
 
     def _set_lowest_ground(self):
@@ -266,6 +276,7 @@ class SPHMethod(LavaMethod):
         py = np.repeat(py, n_layers)
         if self.steps == 0:
             self._allow_thickness(n_layers * s)
+        self._own = None  # lava added: the shown state goes on from here
         self.particles.append(x=px, y=py, z=pz, temperature=temperature,
                               density=self.hydrostatic_density(depth))
         self.added_count += px.shape[0]
@@ -293,6 +304,7 @@ class SPHMethod(LavaMethod):
         if np.array_equal(status, self._status) and np.array_equal(
                 elevation, self._elevation, equal_nan=True):
             return
+        self._own = None  # a new terrain: the shown state goes on from here
         deposit = self.terrain.ground - self._bare_ground
         new = Terrain(elevation, node_kinds(status), terrain.spacing, terrain.origin)
         p = self.particles
@@ -436,7 +448,8 @@ class SPHMethod(LavaMethod):
                 "highest lava to the lowest ground can release", safe_step)
 
     def fit_step(self, dt, dt_max):
-        """The step cut to land on the target time without a sliver."""
+        """The step ``dt`` the conditions allow, cut to ``dt_max`` (what is
+        left of the call) if it reaches past it (:attr:`cut_step` says so)."""
         if self.fixed_step is not None:
             dt = self.fixed_step
             whole = round(dt_max / dt)
@@ -444,18 +457,27 @@ class SPHMethod(LavaMethod):
                     1.0, abs(self.time + dt_max)):
                 # what is left of the call is a whole number of steps, but
                 # for the rounding of the time summed step by step (1e-12 of
-                # a 0.1 s step by t = 150 s): the step itself, so that a
-                # fixed-step run takes the same steps whatever its calls
-                # (advance lands the time on the target). Read as a sliver,
-                # or as two steps to even out, that rounding had cost half
-                # steps: a fixed 0.1 s step to 180 s took 1,823 steps in calls
-                # of 5 s and 1,800 in calls of 1 s, not all of 0.1 s
+                # a 0.1 s step by t = 150 s): the step itself, an own step
+                # (advance lands the time on the target). Read as a cut, that
+                # rounding had cost half steps: a fixed 0.1 s step to 180 s
+                # took 1,823 steps in calls of 5 s and 1,800 in calls of 1 s
                 return dt
-        if dt >= dt_max * (1.0 - 1e-12):
+        if dt > dt_max:
+            self.cut_step = True
             return dt_max
-        if dt > 0.5 * dt_max:
-            return 0.5 * dt_max  # two even steps rather than a sliver
         return dt
+
+    def longest_step(self):
+        """An upper bound (s) of the next step the conditions allow, whatever
+        the lava does (see :meth:`advance`): the fixed step, or the method's
+        :meth:`longest_adaptive_step`."""
+        if self.fixed_step is not None:
+            return self.fixed_step
+        return self.longest_adaptive_step()
+
+    def longest_adaptive_step(self):
+        """The method's bound on its next adaptive step (s)."""
+        raise NotImplementedError
 
     def finish(self, dt, rates, relaxation_rate, viscosity, limit, safe_step, relaxation):
         """Integrate, drop the particles that left, solidify, count the step."""
@@ -517,23 +539,80 @@ class SPHMethod(LavaMethod):
         raise NotImplementedError
 
     def advance(self, duration, progress=None):
-        """Advance exactly ``duration`` simulated seconds."""
+        """Advance exactly ``duration`` simulated seconds.
+
+        The own steps are the ones the conditions allow, whatever the calls.
+        A step that would reach past the target is taken short from a copy
+        of the state (one is made when what is left of the call is shorter
+        than :meth:`longest_step`): its result, a provisional state, is
+        what :meth:`node_fields`, :meth:`stats` (time, lava; the step
+        counters stay the own steps') and :meth:`checkpoint` show. The
+        next call starts again from the copy, so a run cut into calls takes
+        the same own steps, bit for bit, as one made in a single call.
+        Adding lava, a new terrain, or particles changed by hand between
+        the calls keep the shown state and go on from it; so does a step
+        shortened after it was cut to the target (the implicit method's
+        Courant cut) to a length it would not have had in one call (then,
+        and only then, the calls matter).
+        """
         t_end = self.time + duration
         start = _time.perf_counter()
         threads = numba.get_num_threads()
         try:
+            self._resume()
             while t_end - self.time > TIME_TOLERANCE * max(1.0, abs(t_end)):
                 wanted = 1 if self.particles.n < SERIAL_BELOW else threads
                 if numba.get_num_threads() != wanted:
                     numba.set_num_threads(wanted)
-                self.step(t_end - self.time)
+                left = t_end - self.time
+                own = self.checkpoint() if left < self.longest_step() else None
+                self.cut_step = False
+                self.step(left)
+                if (own is not None and self.cut_step
+                        and t_end - self.time <= TIME_TOLERANCE * max(1.0, abs(t_end))):
+                    self._show_provisional(own)
                 if progress is not None:
                     progress(self)
             self.time = t_end
             self.emit()
+            if self._own is not None:
+                self._shown_print = self._fingerprint()
         finally:
             numba.set_num_threads(threads)
             self.wall_time += _time.perf_counter() - start
+
+    #: The counters of the steps taken, which a provisional step leaves as
+    #: the own steps had them.
+    _STEP_COUNTERS = ("steps", "particle_steps", "last_dt", "smallest_dt", "last_limit")
+
+    def _show_provisional(self, own):
+        """The step just taken, cut to the target, was provisional: keep
+        ``own`` (:meth:`checkpoint` of the state before it) to start the
+        next call from."""
+        for name in self._STEP_COUNTERS:
+            setattr(self, name, copy.copy(own["scalars"][name]))
+        self._own = own
+
+    def _resume(self):
+        """Go back to the last own step, unless the shown state was changed
+        since the call ended (then it stands)."""
+        own, self._own = self._own, None
+        if own is None or self._fingerprint() != self._shown_print:
+            return
+        wall_time = self.wall_time
+        self.restore(own)
+        self.wall_time = wall_time
+
+    def _fingerprint(self):
+        """A hash of the particles and the ground (to tell a state changed by
+        hand)."""
+        digest = hashlib.blake2b(digest_size=16)
+        for p in (self.particles, self.solid):
+            digest.update(np.int64(p.n).tobytes())
+            for values in p._data.values():
+                digest.update(np.ascontiguousarray(values[:p.n]))
+        digest.update(np.ascontiguousarray(self.terrain.ground))
+        return digest.digest()
 
     # ------------------------------------------------------------ output
     def all_particles(self):
@@ -633,8 +712,11 @@ class SPHMethod(LavaMethod):
 
     def checkpoint(self):
         """The state (particles, counters, ground with deposits, vent
-        bookkeeping) as plain numbers, strings and NumPy arrays."""
+        bookkeeping) as plain numbers, strings and NumPy arrays; after a
+        provisional step (see :meth:`advance`), the last own step's state
+        too, as ``"own"``."""
         return {
+            "own": self._own,
             "scalars": {name: copy.copy(getattr(self, name)) for name in self._STATE},
             "particles": self.particles.checkpoint(),
             "solid": self.solid.checkpoint(),
@@ -660,6 +742,8 @@ class SPHMethod(LavaMethod):
         for emitter, (volume, emitted) in zip(self.emitters, saved["emitters"]):
             emitter.erupted_volume = volume
             emitter.emitted = emitted
+        self._own = saved.get("own")
+        self._shown_print = None if self._own is None else self._fingerprint()
 
     @property
     def erupted_volume(self):
