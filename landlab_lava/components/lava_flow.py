@@ -434,7 +434,11 @@ class LavaFlow(Component):
         does nothing, as Landlab's BMI wrapper expects).
 
         The method takes as many substeps as its stability conditions need;
-        grid fields are updated at the end. The grid's
+        grid fields are updated at the end. A substep that would pass the
+        end of the call is provisional: the fields, ``stats`` and a
+        checkpoint show its result, and the next call takes it back and goes
+        on from the substep before, so the answer does not depend on how a
+        run is cut into calls. The grid's
         ``topographic__elevation`` and ``status_at_node`` are read as they
         are at each call (another component may have changed them). If the
         run goes unstable a :class:`~landlab_lava.LavaFlowInstabilityError`

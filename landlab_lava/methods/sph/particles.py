@@ -103,6 +103,13 @@ class Particles:
         """A dict copy of the live particle arrays (for checkpoints, tests)."""
         return {name: arr[: self._n].copy() for name, arr in self._data.items()}
 
+    def update_hash(self, digest):
+        """Feed the live particles' bytes, and their count, to ``digest``
+        (a :mod:`hashlib` object)."""
+        digest.update(np.int64(self._n).tobytes())
+        for arr in self._data.values():
+            digest.update(arr[: self._n])
+
     def checkpoint(self):
         """Everything needed to restore these particles exactly."""
         return {"arrays": self.state(), "next_ident": self._next_ident}

@@ -607,10 +607,8 @@ class SPHMethod(LavaMethod):
         """A hash of the particles and the ground (to tell a state changed by
         hand)."""
         digest = hashlib.blake2b(digest_size=16)
-        for p in (self.particles, self.solid):
-            digest.update(np.int64(p.n).tobytes())
-            for values in p._data.values():
-                digest.update(np.ascontiguousarray(values[:p.n]))
+        self.particles.update_hash(digest)
+        self.solid.update_hash(digest)
         digest.update(np.ascontiguousarray(self.terrain.ground))
         return digest.digest()
 
