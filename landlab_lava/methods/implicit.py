@@ -222,7 +222,7 @@ class Implicit(SPHMethod):
                                              rates.density_rate)
                     p.pressure[:] = pressure
                     whole_speed = float(np.sqrt((whole**2).sum(axis=0)).max())
-                    if IMPLICIT_COURANT * self.h / whole_speed < dt_max:
+                    if whole_speed * dt_max > IMPLICIT_COURANT * self.h:
                         speed = whole_speed
                 dt = IMPLICIT_COURANT * self.h / speed
                 limit = "courant (cut)"
