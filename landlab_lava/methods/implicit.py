@@ -103,6 +103,11 @@ MAX_VISCOSITY_ITERATIONS = 2000
 SCHUR_TOLERANCE = 1e-4
 
 
+def _fastest(velocity):
+    """The largest speed (m/s) of velocities ``(3, n)``."""
+    return float(np.sqrt((velocity**2).sum(axis=0)).max())
+
+
 class Implicit(SPHMethod):
     """Implicit viscosity and incompressible pressure; see the module and
     :class:`~.sph.pipeline.SPHMethod` for the parameters."""
@@ -206,7 +211,7 @@ class Implicit(SPHMethod):
             for cuts in range(MAX_STEP_CUTS + 1):
                 velocity, start, wall_gradient = self.solve(dt, viscosity, accelerations,
                                                             rates.density_rate)
-                speed = float(np.sqrt((velocity**2).sum(axis=0)).max())
+                speed = _fastest(velocity)
                 # the Courant condition checked on the new velocities: a step
                 # that would carry lava too far is cut and solved again
                 if (self.fixed_step is not None or cuts == MAX_STEP_CUTS
@@ -221,7 +226,7 @@ class Implicit(SPHMethod):
                     whole, _, _ = self.solve(safe_step, viscosity, accelerations,
                                              rates.density_rate)
                     p.pressure[:] = pressure
-                    whole_speed = float(np.sqrt((whole**2).sum(axis=0)).max())
+                    whole_speed = _fastest(whole)
                     if whole_speed * dt_max > IMPLICIT_COURANT * self.h:
                         speed = whole_speed
                 dt = IMPLICIT_COURANT * self.h / speed

@@ -126,10 +126,14 @@ def test_a_run_takes_the_same_steps_whatever_its_calls(method, total, tmp_path):
     from landlab_lava import Thermal
     from landlab_lava.params.thermal import Crust
 
-    def scene():
+    def slope():
         grid = RasterModelGrid((10, 10), xy_spacing=0.5)
         grid.add_field("topographic__elevation", 0.05 * grid.x_of_node, at="node")
         grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        return grid
+
+    def scene():
+        grid = slope()
         vent = Vent(x=2.0, y=2.5, effusion_rate=0.4, temperature=1150.0, stop=0.6 * total)
         lava = LavaFlow(grid, vents=[vent], particle_spacing=0.5, rheology=Newtonian(1e3),
                         thermal=Thermal(crust=Crust()), method=method)
@@ -145,9 +149,7 @@ def test_a_run_takes_the_same_steps_whatever_its_calls(method, total, tmp_path):
             if call == 2.5 and k == 1:
                 path = tmp_path / f"{method}.ckpt"
                 lava.save_checkpoint(path)
-                grid = RasterModelGrid((10, 10), xy_spacing=0.5)
-                grid.add_field("topographic__elevation", 0.05 * grid.x_of_node, at="node")
-                grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+                grid = slope()
                 lava = LavaFlow.from_checkpoint(grid, path)
         runs.append((lava.stats["steps"], len(taken), lava.particles,
                      grid.at_node["lava__thickness"].copy()))
