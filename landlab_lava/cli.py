@@ -102,9 +102,11 @@ RENDER_RESOLUTION = (1280, 720)
 RENDER_MIN_SIDE, RENDER_MAX_SIDE = 16, 8192
 # --- first contact -----------------------------------------------------------
 #: Rough wall time (s) of compiling the kernels on a cold numba cache:
-#: ``landlab-lava demo --duration 5`` took 46 s of CPU cold against 2.3 s warm
-#: (87 s and 5.3 s of wall time on a shared 2-core machine at load 6; README).
-COLD_COMPILE_SECONDS = 60
+#: ``landlab-lava demo --duration 5`` took 148 s cold against 9.4 s warm on the
+#: project's 2-core machine, idle, on 2026-12-21 (146 and 8.8 s of CPU; README;
+#: 46 s of CPU cold on 2026-12-15, and the code of then takes 151 s today: the
+#: machine and its packages, numba 0.68.1 on LLVM 22, not the code).
+COLD_COMPILE_SECONDS = 150
 #: The tiny runs of ``warmup``: (method, thermal) pairs.
 WARMUP_RUNS = (("wcsph", "crust"), ("wcsph", False), ("implicit", "crust"),
                ("implicit", False))
@@ -310,7 +312,7 @@ def build_parser():
         description=(
             "Compile and cache the numba kernels of the solver by running a tiny scene "
             "with each SPH method, with and without heat transfer, so that later runs "
-            "start at once. Takes about a minute the first time, a few seconds after."),
+            "start at once. Takes about two minutes the first time, seconds after."),
     )
     warmup.set_defaults(func=run_warmup)
     return parser
