@@ -103,9 +103,8 @@ RENDER_MIN_SIDE, RENDER_MAX_SIDE = 16, 8192
 # --- first contact -----------------------------------------------------------
 #: Rough wall time (s) of compiling the kernels on a cold numba cache:
 #: ``landlab-lava demo --duration 5`` took 148 s cold against 9.4 s warm on the
-#: project's 2-core machine, idle, on 2026-12-21 (146 and 8.8 s of CPU; README;
-#: 46 s of CPU cold on 2026-12-15, and the code of then takes 151 s today: the
-#: machine and its packages, numba 0.68.1 on LLVM 22, not the code).
+#: project's 2-core machine, idle, on 2026-12-21 (the README's ``warmup`` item
+#: has the measurement and why it is not the 2026-12-15 figure).
 COLD_COMPILE_SECONDS = 150
 #: The tiny runs of ``warmup``: (method, thermal) pairs.
 WARMUP_RUNS = (("wcsph", "crust"), ("wcsph", False), ("implicit", "crust"),

@@ -104,8 +104,9 @@ SCHUR_TOLERANCE = 1e-4
 
 
 def _fastest(velocity):
-    """The largest speed (m/s) of velocities ``(3, n)``."""
-    return float(np.sqrt((velocity**2).sum(axis=0)).max())
+    """The largest speed (m/s) of velocities ``(3, n)`` (the root of the
+    largest square: the same number, one root instead of n)."""
+    return float(np.sqrt((velocity**2).sum(axis=0).max()))
 
 
 class Implicit(SPHMethod):
